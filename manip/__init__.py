@@ -1,0 +1,1 @@
+"""manip: Jacobians of planar manipulators."""

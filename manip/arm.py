@@ -1,0 +1,372 @@
+"""Planar serial chains of revolute (R) and prismatic (P) joints.
+
+Model
+-----
+Joint ``i`` is followed by a rigid link of length ``aᵢ`` that points along the
+link direction ``φᵢ``. A revolute joint turns the chain: ``φᵢ = φᵢ₋₁ + qᵢ``. A prismatic
+joint slides along the current direction: ``φᵢ = φᵢ₋₁`` and its segment is
+``aᵢ + qᵢ`` long, so its variable is the extension itself. The end effector is
+
+    x(q) = Σᵢ sᵢ (cos φᵢ, sin φᵢ),   sᵢ = aᵢ (R) or aᵢ + qᵢ (P).
+
+The RP arm of the reference report (``a = (0, 0)``) puts the end effector at
+``d (cos q₁, sin q₁)``.
+
+Angle conventions
+-----------------
+``"relative"`` (default): the coordinates are the joint variables, one motor per joint.
+``"absolute"``: the coordinate of a revolute joint is its link's angle from the base,
+``θᵢ = φᵢ`` (belt or parallelogram drives set link angles directly). The two are related by
+a constant integer matrix, ``q = T θ`` with ``qᵢ = θᵢ − θ_prev(i)`` over revolute joints, so
+FK, IK and the Jacobian ``J_abs = J T`` stay consistent. Both have the same determinant for
+the RR arm (``det T = 1``), so Yoshikawa's measure agrees, but singular values and the isotropy
+index do not. The absolute convention exists to reproduce the reference homework, whose
+Jacobian was taken with respect to absolute link angles; everything else should use the
+relative one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from manip.errors import InvalidArmError
+from manip.linalg import damped_pseudoinverse_apply
+
+AngleConvention = Literal["relative", "absolute"]
+Elbow = Literal["up", "down"]
+ANGLE_CONVENTIONS: tuple[str, ...] = ("relative", "absolute")
+ELBOWS: tuple[str, ...] = ("up", "down")
+
+#: Default limits of a revolute joint: a full turn, so that it does not restrict IK.
+REVOLUTE_LIMITS = (-np.pi, np.pi)
+
+
+def wrap_angle(angle: np.ndarray) -> np.ndarray:
+    """Wrap angles to ``(-π, π]``."""
+    wrapped = np.mod(angle + np.pi, 2.0 * np.pi) - np.pi
+    return np.where(wrapped == -np.pi, np.pi, wrapped)
+
+
+@dataclass(frozen=True)
+class Arm:
+    """A planar serial chain.
+
+    Args:
+        joints: one letter per joint, ``"R"`` or ``"P"``, base first (``"RR"``, ``"RP"``, ...).
+        lengths: link length after each joint, ``(n,)``, non-negative.
+        limits: ``(lower, upper)`` per joint, in the arm's coordinates; revolute joints
+            default to a full turn, prismatic joints must be given.
+        angle_convention: ``"relative"`` joint angles or ``"absolute"`` link angles.
+        name: a label for tables and recordings.
+    """
+
+    joints: str
+    lengths: tuple[float, ...]
+    limits: tuple[tuple[float, float], ...] | None = None
+    angle_convention: AngleConvention = "relative"
+    name: str = ""
+    _to_relative: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        joints = str(self.joints).upper()
+        if not joints or set(joints) - {"R", "P"}:
+            raise InvalidArmError(
+                f"arm.joints: {self.joints!r} is not a chain of 'R' and 'P' joints "
+                "(e.g. 'RR', 'RP')"
+            )
+        n = len(joints)
+        lengths = tuple(float(v) for v in np.atleast_1d(np.asarray(self.lengths, dtype=float)))
+        if len(lengths) != n:
+            raise InvalidArmError(
+                f"arm.lengths: {list(lengths)} has {len(lengths)} values, "
+                f"need one per joint of {joints!r} ({n})"
+            )
+        if not all(np.isfinite(v) and v >= 0.0 for v in lengths):
+            raise InvalidArmError(f"arm.lengths: {list(lengths)} must be finite and >= 0")
+        limits = self.limits
+        if limits is None:
+            if "P" in joints:
+                raise InvalidArmError("arm.limits: a prismatic joint needs (lower, upper) limits")
+            limits = tuple(REVOLUTE_LIMITS for _ in joints)
+        limits = tuple((float(lo), float(hi)) for lo, hi in limits)
+        if len(limits) != n:
+            raise InvalidArmError(
+                f"arm.limits: {len(limits)} pairs given, need one (lower, upper) per joint ({n})"
+            )
+        for i, (joint, (lo, hi)) in enumerate(zip(joints, limits, strict=True)):
+            if not lo < hi:
+                raise InvalidArmError(f"arm.limits[{i}]: need lower < upper, got ({lo}, {hi})")
+            if joint == "P" and not (np.isfinite(lo) and np.isfinite(hi)):
+                raise InvalidArmError(f"arm.limits[{i}]: a prismatic joint needs finite limits")
+        if self.angle_convention not in ANGLE_CONVENTIONS:
+            raise InvalidArmError(
+                f"arm.angle_convention: {self.angle_convention!r} is not one of {ANGLE_CONVENTIONS}"
+            )
+        object.__setattr__(self, "joints", joints)
+        object.__setattr__(self, "lengths", lengths)
+        object.__setattr__(self, "limits", limits)
+        object.__setattr__(self, "_to_relative", self._coordinate_map())
+
+    # ------------------------------------------------------------------ structure
+    @property
+    def dof(self) -> int:
+        """Number of joints ``n``."""
+        return len(self.joints)
+
+    @property
+    def is_revolute(self) -> np.ndarray:
+        """``(n,)`` boolean mask of the revolute joints."""
+        return np.array([j == "R" for j in self.joints])
+
+    @property
+    def lower(self) -> np.ndarray:
+        return np.array([lo for lo, _ in self.limits])
+
+    @property
+    def upper(self) -> np.ndarray:
+        return np.array([hi for _, hi in self.limits])
+
+    def _coordinate_map(self) -> np.ndarray:
+        """``T`` with ``q_relative = T q`` for this arm's convention; ``(n, n)``."""
+        n = self.dof
+        t = np.eye(n)
+        if self.angle_convention == "absolute":
+            previous = None
+            for i, joint in enumerate(self.joints):
+                if joint == "R":
+                    if previous is not None:
+                        t[i, previous] = -1.0
+                    previous = i
+        return t
+
+    def to_relative(self, q: np.ndarray) -> np.ndarray:
+        """Joint variables from this arm's coordinates, ``(..., n) -> (..., n)``."""
+        return np.asarray(q, dtype=float) @ self._to_relative.T
+
+    def from_relative(self, q_relative: np.ndarray) -> np.ndarray:
+        """This arm's coordinates from joint variables, ``(..., n) -> (..., n)``."""
+        return np.asarray(q_relative, dtype=float) @ np.linalg.inv(self._to_relative).T
+
+    # ------------------------------------------------------------------ kinematics
+    def _segments(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Link directions ``φ`` and segment lengths ``s``, both ``(..., n)``."""
+        q_relative = self.to_relative(q)
+        revolute = self.is_revolute
+        directions = np.cumsum(np.where(revolute, q_relative, 0.0), axis=-1)
+        segment_lengths = np.asarray(self.lengths) + np.where(revolute, 0.0, q_relative)
+        return directions, segment_lengths
+
+    def joint_positions(self, q: np.ndarray) -> np.ndarray:
+        """Base, every joint and the end effector: ``(..., n) -> (..., n + 1, 2)``."""
+        directions, segment_lengths = self._segments(q)
+        steps = segment_lengths[..., None] * np.stack(
+            [np.cos(directions), np.sin(directions)], axis=-1
+        )  # (..., n, 2)
+        base = np.zeros((*steps.shape[:-2], 1, 2))
+        return np.concatenate([base, np.cumsum(steps, axis=-2)], axis=-2)
+
+    def forward_kinematics(self, q: np.ndarray) -> np.ndarray:
+        """End-effector position, ``(..., n) -> (..., 2)``."""
+        directions, segment_lengths = self._segments(q)
+        return np.stack(
+            [
+                np.sum(segment_lengths * np.cos(directions), axis=-1),
+                np.sum(segment_lengths * np.sin(directions), axis=-1),
+            ],
+            axis=-1,
+        )
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Position Jacobian ``∂x/∂q`` in this arm's coordinates, ``(..., n) -> (..., 2, n)``.
+
+        With respect to joint variables, a revolute column is the remaining chain turned
+        by 90°, ``∂x/∂qⱼ = Σ_{i≥j} sᵢ (−sin φᵢ, cos φᵢ)``, and a prismatic column is the
+        unit vector of its link, ``(cos φⱼ, sin φⱼ)``. In absolute link angles,
+        ``J_abs = J T`` (chain rule through ``q = T θ``).
+        """
+        directions, segment_lengths = self._segments(q)
+        cos, sin = np.cos(directions), np.sin(directions)
+        # Sum of segments i >= j: reverse cumulative sum along the chain.
+        tail_x = np.flip(np.cumsum(np.flip(segment_lengths * cos, -1), -1), -1)
+        tail_y = np.flip(np.cumsum(np.flip(segment_lengths * sin, -1), -1), -1)
+        revolute = self.is_revolute
+        column_x = np.where(revolute, -tail_y, cos)
+        column_y = np.where(revolute, tail_x, sin)
+        jacobian = np.stack([column_x, column_y], axis=-2)  # (..., 2, n)
+        if self.angle_convention == "absolute":
+            jacobian = jacobian @ self._to_relative
+        return jacobian
+
+    def within_limits(self, q: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
+        """``(..., n) -> (...)``: every coordinate inside its limits (revolute ones wrapped)."""
+        q = np.asarray(q, dtype=float)
+        wrapped = np.where(self.is_revolute, wrap_angle(q), q)
+        span = self.upper - self.lower
+        slack = tolerance * np.where(np.isfinite(span), np.maximum(span, 1.0), 1.0)
+        return np.all((wrapped >= self.lower - slack) & (wrapped <= self.upper + slack), axis=-1)
+
+    # ------------------------------------------------------------------ reach
+    @property
+    def radial_range(self) -> tuple[float, float]:
+        """Inner and outer radius of the reachable annulus about the base.
+
+        Exact for chains of revolute joints with full-turn limits (``[max(0, 2 aₘₐₓ − Σa), Σa]``)
+        and for 2-DOF arms (from the closed-form IK); for other chains a bound from a dense
+        joint-space sample, which the caller should treat as approximate.
+        """
+        lengths = np.asarray(self.lengths)
+        full_turn = all(lo <= -np.pi + 1e-12 and hi >= np.pi - 1e-12 for lo, hi in self.limits)
+        if self.joints == "R" * self.dof and full_turn:
+            total = float(lengths.sum())
+            return max(0.0, 2.0 * float(lengths.max()) - total), total
+        if self.joints == "RP":
+            offsets = lengths.sum()
+            radii = np.abs(offsets + np.array(self.limits[1]))
+            crosses_zero = (offsets + self.limits[1][0]) * (offsets + self.limits[1][1]) <= 0
+            return (0.0 if crosses_zero else float(radii.min())), float(radii.max())
+        samples = _limit_grid(self, points_per_joint=max(8, round(200_000 ** (1 / self.dof))))
+        radii = np.linalg.norm(self.forward_kinematics(samples), axis=-1)
+        return float(radii.min()), float(radii.max())
+
+    @property
+    def reach(self) -> float:
+        """Outer radius of the workspace."""
+        return self.radial_range[1]
+
+    # ------------------------------------------------------------------ inverse kinematics
+    def inverse_kinematics(
+        self, x: np.ndarray, elbow: Elbow = "up", tolerance: float = 1e-9
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Closed-form IK of a 2-DOF arm (RR, RP, PR), batched.
+
+        Args:
+            x: targets ``(..., 2)``.
+            elbow: branch. For RR, ``"up"`` takes ``q₂ ≤ 0`` (the elbow lies to the left of the
+                base-to-target line), ``"down"`` takes ``q₂ ≥ 0``. For RP, ``"up"`` points the
+                link at the target (``d = r − a₁ − a₂``), ``"down"`` away from it. For PR,
+                ``"up"`` takes the last link's ``cos φ₂ ≥ 0``.
+            tolerance: relative slack on the workspace boundary, so that points on it that
+                rounding puts a hair outside count as reachable.
+
+        Returns:
+            ``q: (..., 2)`` in this arm's coordinates, revolute ones wrapped to ``(-π, π]``
+            (for unreachable points: the nearest boundary solution), and ``reachable: (...)``,
+            True where ``x`` is reached with every joint inside its limits.
+        """
+        if self.dof != 2:
+            raise InvalidArmError(
+                f"closed-form IK needs a 2-DOF arm, {self.joints!r} has {self.dof} joints; "
+                "use inverse_kinematics_numeric"
+            )
+        if elbow not in ELBOWS:
+            raise InvalidArmError(f"elbow: {elbow!r} is not one of {ELBOWS}")
+        x = np.asarray(x, dtype=float)
+        px, py = x[..., 0], x[..., 1]
+        a1, a2 = self.lengths
+        sign = -1.0 if elbow == "up" else 1.0
+        if self.joints == "RR":
+            if a1 == 0.0 or a2 == 0.0:
+                raise InvalidArmError("arm.lengths: closed-form RR IK needs both links > 0")
+            r_sq = px * px + py * py
+            cos_q2 = (r_sq - a1 * a1 - a2 * a2) / (2.0 * a1 * a2)
+            reachable = np.abs(cos_q2) <= 1.0 + tolerance
+            q2 = sign * np.arccos(np.clip(cos_q2, -1.0, 1.0))
+            q1 = np.arctan2(py, px) - np.arctan2(a2 * np.sin(q2), a1 + a2 * np.cos(q2))
+            q_relative = np.stack([wrap_angle(q1), q2], axis=-1)
+        elif self.joints == "RP":
+            radius = np.hypot(px, py)
+            bearing = np.arctan2(py, px)
+            if elbow == "up":
+                q1, d = bearing, radius - a1 - a2
+            else:
+                q1, d = bearing + np.pi, -radius - a1 - a2
+            q_relative = np.stack([wrap_angle(q1), d], axis=-1)
+            reachable = np.ones(px.shape, dtype=bool)
+        elif self.joints == "PR":
+            if a2 == 0.0:
+                raise InvalidArmError("arm.lengths: closed-form PR IK needs the last link > 0")
+            sin_phi = py / a2
+            reachable = np.abs(sin_phi) <= 1.0 + tolerance
+            phi = np.arcsin(np.clip(sin_phi, -1.0, 1.0))
+            if elbow == "down":
+                phi = np.pi - phi
+            d = px - a2 * np.cos(phi) - a1
+            q_relative = np.stack([d, wrap_angle(phi)], axis=-1)
+        else:
+            raise InvalidArmError(
+                f"closed-form IK is implemented for RR, RP and PR arms, not {self.joints!r}"
+            )
+        q = self.from_relative(q_relative)
+        q = np.where(self.is_revolute, wrap_angle(q), q)
+        reachable = reachable & self.within_limits(q)
+        return q, reachable
+
+    def inverse_kinematics_numeric(
+        self,
+        x: np.ndarray,
+        q_initial: np.ndarray,
+        damping: float = 1e-3,
+        max_iterations: int = 200,
+        tolerance: float = 1e-10,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Damped Newton IK for any arm, batched: ``q ← q + Jᵀ(J Jᵀ + λ² I)⁻¹ (x − x(q))``.
+
+        Args:
+            x: targets ``(..., 2)``.
+            q_initial: starting configurations, broadcast against ``(..., n)``.
+
+        Returns:
+            ``q: (..., n)`` and ``converged: (...)`` (position error below ``tolerance`` times
+            the reach, joints inside their limits).
+        """
+        x = np.asarray(x, dtype=float)
+        q = np.array(np.broadcast_to(q_initial, (*x.shape[:-1], self.dof)), dtype=float)
+        scale = max(self.reach, 1e-12)
+        for _ in range(max_iterations):
+            error = x - self.forward_kinematics(q)  # (..., 2)
+            if np.all(np.linalg.norm(error, axis=-1) < tolerance * scale):
+                break
+            q = q + damped_pseudoinverse_apply(self.jacobian(q), error, damping * scale)
+        q = np.where(self.is_revolute, wrap_angle(q), q)
+        error = np.linalg.norm(x - self.forward_kinematics(q), axis=-1)
+        return q, (error < np.sqrt(tolerance) * scale) & self.within_limits(q)
+
+
+def _limit_grid(arm: Arm, points_per_joint: int) -> np.ndarray:
+    """A regular grid over the joint limits, ``(points_per_joint ** n, n)``."""
+    axes = [np.linspace(lo, hi, points_per_joint) for lo, hi in arm.limits]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, arm.dof)
+
+
+# ---------------------------------------------------------------------- shipped arms
+def rr_arm(
+    lengths: tuple[float, float] = (3.0, 2.0), angle_convention: AngleConvention = "relative"
+) -> Arm:
+    """The report's RR arm: links 3 and 2 (``a₁ a₂ = 6``, ``a₂ / a₁ = 2/3``)."""
+    return Arm("RR", lengths, angle_convention=angle_convention, name="rr")
+
+
+def rp_arm(
+    lengths: tuple[float, float] = (0.0, 0.0),
+    extension: tuple[float, float] = (0.5, 1.5),
+    angle_convention: AngleConvention = "relative",
+) -> Arm:
+    """The report's RP arm: end effector at ``d (cos q₁, sin q₁)``, ``d ∈ [0.5, 1.5]``."""
+    return Arm(
+        "RP",
+        lengths,
+        limits=(REVOLUTE_LIMITS, extension),
+        angle_convention=angle_convention,
+        name="rp",
+    )
+
+
+def rrr_arm(
+    lengths: tuple[float, float, float] = (1.0, 1.0, 1.0),
+    angle_convention: AngleConvention = "relative",
+) -> Arm:
+    """The redundant 3-link arm with equal links."""
+    return Arm("RRR", lengths, angle_convention=angle_convention, name="rrr")

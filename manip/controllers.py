@@ -1,0 +1,262 @@
+"""Closed-loop kinematic controllers: joint velocity from the desired motion.
+
+Notation (Siciliano, Sciavicco, Villani & Oriolo, *Robotics: Modelling, Planning and
+Control*, 2009, §3.5 and §3.7): ``e = x_d − x`` is the task error, ``K`` the gain and
+``v = ẋ_d + K e`` the commanded task velocity.
+
+==================  ==========================================================  ========
+controller          law                                                          arms
+==================  ==========================================================  ========
+joint_space         ``q̇ = q̇_d + K (q_d − q)``, ``q_d`` from IK of the path       2-DOF
+task_space          ``q̇ = J⁻¹ v`` (eq. 3.70)                                     2-DOF
+pseudoinverse       ``q̇ = J⁺ v``, ``J⁺ = Jᵀ (J Jᵀ)⁻¹`` (eq. 3.52); K = 0 is open    any
+                    loop and drifts
+augmented           ``q̇ = J_a⁻¹ [v; 0]``, ``J_a = [J; C]`` square, ``C q̇ = 0``    n = 2 + m
+                    (eq. 3.62 with a constraint task)
+nullspace           ``q̇ = J⁺ v − (I − J⁺ J) k₀ ∇V``, ``V = Σ kᵢ/2 qᵢ²`` (eq. 3.54)  n > 2
+dls                 ``q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ v`` (eq. 3.59)                      any
+==================  ==========================================================  ========
+
+Near a singularity (``σ_min`` of the Jacobian that is inverted below ``singular_tolerance``)
+the exact inverse would put huge or infinite speeds into the state. Those rollouts take a
+damped step instead (each ``1/σ`` becomes ``σ/(σ² + λ²)`` with ``λ = singular_tolerance``),
+which keeps the state finite; the simulator flags the step.
+
+Gains may be scalars or arrays of shape ``(R,)`` — one per rollout of a batch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from manip.arm import Arm, Elbow, wrap_angle
+from manip.errors import IncompatibleControllerError
+from manip.linalg import damped_pseudoinverse_apply, null_space_projector
+from manip.metrics import singular_values
+
+
+@dataclass(frozen=True)
+class Reference:
+    """The desired motion at one instant for a batch: ``x, xdot: (R, 2)``, ``q, qdot: (R, n)``."""
+
+    x: np.ndarray
+    xdot: np.ndarray
+    q: np.ndarray | None = None
+    qdot: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Command:
+    """A controller's output: ``qdot: (R, n)`` and ``sigma_min: (R,)`` of the Jacobian it used."""
+
+    qdot: np.ndarray
+    sigma_min: np.ndarray
+
+
+def _per_rollout(value: np.ndarray | float) -> np.ndarray:
+    """A gain as ``(R, 1)`` (or a scalar array) to broadcast against ``(R, dim)``."""
+    value = np.asarray(value, dtype=float)
+    return value[..., None] if value.ndim else value
+
+
+def _damped_where_singular(
+    jacobian: np.ndarray, rhs: np.ndarray, tolerance: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``J⁺ v`` where ``σ_min ≥ tolerance``, else damped least squares with ``λ = tolerance``."""
+    sigma_min = singular_values(jacobian)[..., 1]
+    damping = np.where(sigma_min < tolerance, tolerance, 0.0)
+    return damped_pseudoinverse_apply(jacobian, rhs, damping), sigma_min
+
+
+@dataclass(frozen=True)
+class Controller:
+    """Base class. ``gain`` is ``K``; subclasses implement :meth:`command`."""
+
+    gain: float | np.ndarray = 1.0
+    singular_tolerance: float = 1e-3
+    needs_joint_reference = False
+
+    def check(self, arm: Arm) -> None:
+        """Raise :class:`IncompatibleControllerError` if this controller cannot drive ``arm``."""
+
+    def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
+        raise NotImplementedError  # pragma: no cover - interface
+
+    def task_velocity(self, arm: Arm, q: np.ndarray, reference: Reference) -> np.ndarray:
+        """``v = ẋ_d + K (x_d − x)``, ``(R, 2)``."""
+        error = reference.x - arm.forward_kinematics(q)
+        return reference.xdot + _per_rollout(self.gain) * error
+
+
+@dataclass(frozen=True)
+class JointSpace(Controller):
+    """``q̇ = q̇_d + K (q_d − q)``; revolute errors are wrapped to ``(-π, π]``."""
+
+    elbow: Elbow = "up"
+    needs_joint_reference = True
+
+    def check(self, arm: Arm) -> None:
+        if arm.dof != 2:
+            raise IncompatibleControllerError(
+                f"controller=joint_space needs closed-form IK, i.e. a 2-DOF arm; "
+                f"arm {arm.name or arm.joints} has {arm.dof} joints"
+            )
+
+    def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
+        assert reference.q is not None and reference.qdot is not None
+        difference = reference.q - q
+        difference = np.where(arm.is_revolute, wrap_angle(difference), difference)
+        qdot = reference.qdot + _per_rollout(self.gain) * difference
+        return Command(qdot, singular_values(arm.jacobian(q))[..., 1])
+
+
+@dataclass(frozen=True)
+class TaskSpace(Controller):
+    """``q̇ = J⁻¹ (ẋ_d + K e)`` for a square (2-DOF) Jacobian."""
+
+    def check(self, arm: Arm) -> None:
+        if arm.dof != 2:
+            raise IncompatibleControllerError(
+                f"controller=task_space inverts a square Jacobian and needs a 2-DOF arm; "
+                f"arm {arm.name or arm.joints} has {arm.dof} joints (use pseudoinverse, "
+                "augmented, nullspace or dls)"
+            )
+
+    def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
+        qdot, sigma_min = _damped_where_singular(
+            arm.jacobian(q), self.task_velocity(arm, q, reference), self.singular_tolerance
+        )
+        return Command(qdot, sigma_min)
+
+
+@dataclass(frozen=True)
+class Pseudoinverse(Controller):
+    """``q̇ = J⁺ (ẋ_d + K e)``, the minimum-norm joint velocity."""
+
+    def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
+        qdot, sigma_min = _damped_where_singular(
+            arm.jacobian(q), self.task_velocity(arm, q, reference), self.singular_tolerance
+        )
+        return Command(qdot, sigma_min)
+
+
+@dataclass(frozen=True)
+class DampedLeastSquares(Controller):
+    """``q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ (ẋ_d + K e)``: bounded speeds at the price of a tracking error."""
+
+    damping: float = 0.05
+
+    def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
+        jacobian = arm.jacobian(q)
+        qdot = damped_pseudoinverse_apply(
+            jacobian, self.task_velocity(arm, q, reference), self.damping
+        )
+        return Command(qdot, singular_values(jacobian)[..., 1])
+
+
+@dataclass(frozen=True)
+class NullSpace(Controller):
+    """``q̇ = J⁺ (ẋ_d + K e) − (I − J⁺ J) k₀ ∇V`` with ``V = Σ kᵢ/2 qᵢ²``, ``∇V = k ⊙ q``.
+
+    The projected term moves the arm along its self-motion without changing the task
+    velocity (``J (I − J⁺ J) = 0``) and lowers ``V`` (gradient projection, Liégeois 1977).
+    """
+
+    potential_gain: float = 1.0
+    weights: tuple[float, ...] | None = None
+
+    def check(self, arm: Arm) -> None:
+        if arm.dof <= 2:
+            raise IncompatibleControllerError(
+                f"controller=nullspace needs a redundant arm (more than 2 joints); "
+                f"arm {arm.name or arm.joints} has {arm.dof}, so its null space is empty"
+            )
+        if self.weights is not None and len(self.weights) != arm.dof:
+            raise IncompatibleControllerError(
+                f"controller.weights: {len(self.weights)} values, need one per joint ({arm.dof})"
+            )
+
+    def potential_gradient(self, q: np.ndarray) -> np.ndarray:
+        """``∇V = k ⊙ q``, ``(R, n)``."""
+        weights = np.ones(q.shape[-1]) if self.weights is None else np.asarray(self.weights)
+        return weights * q
+
+    def potential(self, q: np.ndarray) -> np.ndarray:
+        """``V = Σ kᵢ/2 qᵢ²``, ``(R,)``."""
+        return 0.5 * np.sum(self.potential_gradient(q) * q, axis=-1)
+
+    def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
+        jacobian = arm.jacobian(q)  # (R, 2, n)
+        task, sigma_min = _damped_where_singular(
+            jacobian, self.task_velocity(arm, q, reference), self.singular_tolerance
+        )
+        # Where J is singular N = I − J⁺J is undefined; skip the secondary task there.
+        regular = sigma_min >= self.singular_tolerance
+        safe_jacobian = np.where(regular[:, None, None], jacobian, np.eye(2, arm.dof))
+        projector = null_space_projector(safe_jacobian)  # (R, n, n)
+        secondary = -_per_rollout(self.potential_gain) * self.potential_gradient(q)
+        secondary = np.einsum("rij,rj->ri", projector, secondary)
+        return Command(task + np.where(regular[:, None], secondary, 0.0), sigma_min)
+
+
+@dataclass(frozen=True)
+class Augmented(Controller):
+    """``q̇ = J_a⁻¹ [ẋ_d + K e; 0]`` with ``J_a = [J; C]``: the extra rows force ``C q̇ = 0``.
+
+    ``J_a`` loses rank — an *algorithmic* singularity — wherever the constraint rows fall
+    into the row space of ``J`` even though ``J`` and ``C`` both have full rank.
+    ``sigma_min`` is that of ``J_a``.
+    """
+
+    constraint: tuple[tuple[float, ...], ...] = ((0.0, 1.0, 1.0),)
+    _rows: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        rows = np.atleast_2d(np.asarray(self.constraint, dtype=float))
+        object.__setattr__(self, "_rows", rows)
+
+    def check(self, arm: Arm) -> None:
+        rows = self._rows
+        if rows.shape[1] != arm.dof:
+            raise IncompatibleControllerError(
+                f"controller.constraint: rows have {rows.shape[1]} entries, need {arm.dof} "
+                f"(one per joint of arm {arm.name or arm.joints})"
+            )
+        if rows.shape[0] + 2 != arm.dof:
+            raise IncompatibleControllerError(
+                f"controller.constraint: {rows.shape[0]} row(s) + 2 task rows must equal the "
+                f"{arm.dof} joints of arm {arm.name or arm.joints} for a square augmented Jacobian"
+            )
+        if np.linalg.matrix_rank(rows) < rows.shape[0]:
+            raise IncompatibleControllerError(
+                "controller.constraint: rows must be linearly independent"
+            )
+
+    def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
+        jacobian = arm.jacobian(q)  # (R, 2, n)
+        rows = np.broadcast_to(self._rows, (q.shape[0], *self._rows.shape))
+        augmented = np.concatenate([jacobian, rows], axis=-2)  # (R, n, n)
+        rhs = np.concatenate(
+            [self.task_velocity(arm, q, reference), np.zeros((q.shape[0], rows.shape[1]))],
+            axis=-1,
+        )  # (R, n)
+        u, sigma, vt = np.linalg.svd(augmented)  # (R, n, n), (R, n), (R, n, n)
+        sigma_min = sigma[:, -1]
+        damping = np.where(sigma_min < self.singular_tolerance, self.singular_tolerance, 0.0)
+        inverse_sigma = sigma / (sigma**2 + damping[:, None] ** 2)
+        # J_a = U Σ Vᵀ, so J_a⁻¹ v = V Σ⁻¹ Uᵀ v (damped where σ_min is tiny).
+        projected = np.einsum("rji,rj->ri", u, rhs) * inverse_sigma  # (R, n)
+        qdot = np.einsum("rik,ri->rk", vt, projected)
+        return Command(qdot, sigma_min)
+
+
+CONTROLLERS: dict[str, type[Controller]] = {
+    "joint_space": JointSpace,
+    "task_space": TaskSpace,
+    "pseudoinverse": Pseudoinverse,
+    "augmented": Augmented,
+    "nullspace": NullSpace,
+    "dls": DampedLeastSquares,
+}

@@ -1,0 +1,103 @@
+"""Closed-form linear algebra on batches of 2 x n position Jacobians.
+
+A planar position task has two rows, so ``J Jᵀ`` is a 2 x 2 symmetric matrix
+for any number of joints and everything needed here — its inverse, its
+eigenvalues, the pseudoinverse ``J⁺ = Jᵀ (J Jᵀ)⁻¹`` and the damped
+least-squares inverse ``J* = Jᵀ (J Jᵀ + λ² I)⁻¹`` — has a closed form.
+That avoids a LAPACK call per configuration, which dominates per-point loops.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def gram(jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Entries ``(a, b, c)`` of ``J Jᵀ = [[a, b], [b, c]]`` for ``J: (..., 2, n)``."""
+    row_x = jacobian[..., 0, :]  # (..., n)
+    row_y = jacobian[..., 1, :]  # (..., n)
+    a = np.einsum("...i,...i->...", row_x, row_x)
+    b = np.einsum("...i,...i->...", row_x, row_y)
+    c = np.einsum("...i,...i->...", row_y, row_y)
+    return a, b, c
+
+
+def gram_determinant(jacobian: np.ndarray) -> np.ndarray:
+    """``det(J Jᵀ)`` by the Cauchy–Binet formula, ``Σ_{i<j} (J₀ᵢ J₁ⱼ − J₀ⱼ J₁ᵢ)²``.
+
+    A sum of squares is never negative, unlike ``ac − b²`` computed in floating
+    point, so a singular Jacobian gives a determinant of zero or a tiny positive
+    number and never a negative one whose square root would be NaN.
+    """
+    row_x = jacobian[..., 0, :, None]  # (..., n, 1)
+    row_y = jacobian[..., 1, :, None]  # (..., n, 1)
+    minors = row_x * np.swapaxes(row_y, -1, -2) - row_y * np.swapaxes(row_x, -1, -2)  # (..., n, n)
+    # Each pair (i, j) appears twice (as ij and ji) with the same square.
+    return 0.5 * np.einsum("...ij,...ij->...", minors, minors)
+
+
+def gram_eigenvalues(jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues ``(λ_max, λ_min)`` of ``J Jᵀ``, i.e. the squared singular values of ``J``.
+
+    ``λ_max = (a + c)/2 + sqrt(((a − c)/2)² + b²)`` is free of cancellation; the small one
+    is taken as ``det / λ_max`` rather than ``(a + c)/2 − sqrt(...)``, which would lose all
+    its digits near a singularity.
+    """
+    a, b, c = gram(jacobian)
+    half_trace = 0.5 * (a + c)
+    radius = np.hypot(0.5 * (a - c), b)
+    lambda_max = half_trace + radius
+    determinant = gram_determinant(jacobian)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lambda_min = np.where(lambda_max > 0.0, determinant / lambda_max, 0.0)
+    # det/λ_max can exceed λ_max by rounding when the two are equal (isotropic point).
+    lambda_min = np.minimum(lambda_min, lambda_max)
+    return lambda_max, lambda_min
+
+
+def solve_gram(
+    jacobian: np.ndarray, rhs: np.ndarray, damping: np.ndarray | float = 0.0
+) -> np.ndarray:
+    """``(J Jᵀ + λ² I)⁻¹ v`` for ``J: (..., 2, n)``, ``v: (..., 2)``; returns ``(..., 2)``.
+
+    The caller guarantees the damped Gram matrix is invertible (``λ > 0`` or ``J`` of
+    full rank); :func:`damped_pseudoinverse_apply` is the usual entry point.
+    """
+    a, b, c = gram(jacobian)
+    damping_sq = np.square(damping)
+    a = a + damping_sq
+    c = c + damping_sq
+    determinant = a * c - b * b
+    vx, vy = rhs[..., 0], rhs[..., 1]
+    return np.stack([c * vx - b * vy, a * vy - b * vx], axis=-1) / determinant[..., None]
+
+
+def damped_pseudoinverse_apply(
+    jacobian: np.ndarray, rhs: np.ndarray, damping: np.ndarray | float = 0.0
+) -> np.ndarray:
+    """``Jᵀ (J Jᵀ + λ² I)⁻¹ v``: the pseudoinverse for ``λ = 0``, damped least squares otherwise.
+
+    Shapes: ``J: (..., 2, n)``, ``v: (..., 2)``, ``λ`` broadcast against ``(...)``; returns
+    ``(..., n)``. With ``J = U Σ Vᵀ`` each ``1/σᵢ`` becomes ``σᵢ / (σᵢ² + λ²)``
+    (Siciliano et al., *Robotics*, 2009, eq. 3.59; Chiaverini 1997).
+    """
+    weights = solve_gram(jacobian, rhs, damping)  # (..., 2)
+    return np.einsum("...ji,...j->...i", jacobian, weights)
+
+
+def pseudoinverse(jacobian: np.ndarray) -> np.ndarray:
+    """Moore–Penrose pseudoinverse ``J⁺ = Jᵀ (J Jᵀ)⁻¹`` of a full-rank ``J: (..., 2, n)``."""
+    a, b, c = gram(jacobian)
+    determinant = a * c - b * b
+    inverse_gram = np.stack([np.stack([c, -b], -1), np.stack([-b, a], -1)], -2)  # (..., 2, 2)
+    inverse_gram = inverse_gram / determinant[..., None, None]
+    return np.swapaxes(jacobian, -1, -2) @ inverse_gram  # (..., n, 2)
+
+
+def null_space_projector(jacobian: np.ndarray) -> np.ndarray:
+    """``N = I − J⁺ J`` for a full-rank ``J: (..., 2, n)``; returns ``(..., n, n)``.
+
+    ``N`` is symmetric and idempotent and ``J N = 0`` (Siciliano et al., eq. 3.50).
+    """
+    n = jacobian.shape[-1]
+    return np.eye(n) - pseudoinverse(jacobian) @ jacobian

@@ -1,0 +1,235 @@
+"""Fixed-step simulation of a batch of rollouts under a kinematic controller.
+
+The state is the configuration ``q: (R, n)`` of ``R`` rollouts integrated together,
+``q̇ = f(t, q)`` from the controller. Explicit Euler, ``q_{k+1} = q_k + Δt f(t_k, q_k)``,
+contracts a task error by ``(1 − K Δt)`` per step (stable for ``K Δt < 2``); RK4 is the
+classical four-stage scheme.
+
+Every step records time, ``q``, the commanded ``q̇`` at that state, ``x``, ``x_d``, the error,
+the smallest singular value of the Jacobian the controller inverted, and two flags:
+``near_singular`` (that ``σ_min`` is below the controller's ``singular_tolerance``) and
+``speed_jump`` (the commanded joint velocity changed by more than ``speed_jump`` rad/s in one
+step — the jitter an algorithmic singularity causes). ``singular = near_singular | speed_jump``.
+A rollout whose state stops being finite (a gain far beyond the stability limit) is frozen at
+its last finite state and marked ``"diverged"``; nothing non-finite enters the arrays.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from manip.arm import Arm, wrap_angle
+from manip.controllers import Controller, Reference
+from manip.errors import ManipError
+from manip.linalg import damped_pseudoinverse_apply
+from manip.metrics import singular_values
+from manip.trajectories import Trajectory
+
+Integrator = Literal["euler", "rk4"]
+INTEGRATORS: tuple[str, ...] = ("euler", "rk4")
+STATUSES: tuple[str, ...] = ("ok", "singular", "diverged")
+
+#: A configuration whose coordinates grow past this is treated as diverged.
+DIVERGENCE_BOUND = 1e6
+
+
+@dataclass(frozen=True)
+class Rollouts:
+    """Per-step results for ``R`` rollouts over ``T + 1`` samples (``t = 0, Δt, ..., T Δt``).
+
+    Attributes:
+        t: ``(T+1,)``; q, qdot: ``(T+1, R, n)``; x, x_desired, error: ``(T+1, R, 2)``;
+        sigma_min, near_singular, speed_jump, singular: ``(T+1, R)``;
+        status: ``(R,)`` one of ``"ok"``, ``"singular"`` (had singular steps), ``"diverged"``;
+        diverged_at: ``(R,)`` index of the step where a rollout diverged, -1 if it did not.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    x: np.ndarray
+    x_desired: np.ndarray
+    error: np.ndarray
+    sigma_min: np.ndarray
+    near_singular: np.ndarray
+    speed_jump: np.ndarray
+    singular: np.ndarray
+    status: np.ndarray
+    diverged_at: np.ndarray
+
+    @property
+    def error_norm(self) -> np.ndarray:
+        """``‖x_d − x‖``, ``(T+1, R)``."""
+        return np.linalg.norm(self.error, axis=-1)
+
+
+def joint_reference(
+    arm: Arm, trajectory: Trajectory, t: float, count: int, elbow: str, tolerance: float
+) -> Reference:
+    """Desired motion at time ``t`` for ``count`` rollouts, including ``q_d`` and ``q̇_d``.
+
+    ``q_d`` is the closed-form IK of ``x_d(t)`` on the given elbow branch and
+    ``q̇_d = J(q_d)⁻¹ ẋ_d`` (damped where ``J`` is near-singular).
+    """
+    x_desired = trajectory.position(np.asarray(t))  # (2,)
+    xdot_desired = trajectory.velocity(np.asarray(t))  # (2,)
+    q_desired, _ = arm.inverse_kinematics(x_desired, elbow=elbow)  # type: ignore[arg-type]
+    jacobian = arm.jacobian(q_desired)
+    sigma_min = singular_values(jacobian)[..., 1]
+    damping = tolerance if sigma_min < tolerance else 0.0
+    qdot_desired = damped_pseudoinverse_apply(jacobian, xdot_desired, damping)
+    return Reference(
+        np.broadcast_to(x_desired, (count, 2)),
+        np.broadcast_to(xdot_desired, (count, 2)),
+        np.broadcast_to(q_desired, (count, arm.dof)),
+        np.broadcast_to(qdot_desired, (count, arm.dof)),
+    )
+
+
+def simulate(
+    arm: Arm,
+    trajectory: Trajectory,
+    controller: Controller,
+    q_initial: np.ndarray,
+    dt: float,
+    duration: float,
+    integrator: Integrator = "euler",
+    speed_jump: float = 5.0,
+) -> Rollouts:
+    """Track ``trajectory`` from each row of ``q_initial: (R, n)`` for ``duration`` seconds."""
+    if not dt > 0:
+        raise ManipError(f"sim.dt: {dt} must be > 0")
+    if not duration >= dt:
+        raise ManipError(f"sim.duration: {duration} must be >= sim.dt ({dt})")
+    if integrator not in INTEGRATORS:
+        raise ManipError(f"sim.integrator: {integrator!r} is not one of {INTEGRATORS}")
+    controller.check(arm)
+    q = np.array(np.atleast_2d(q_initial), dtype=float)  # (R, n)
+    if q.shape[-1] != arm.dof:
+        raise ManipError(f"q_initial: {q.shape[-1]} coordinates, arm has {arm.dof} joints")
+    rollouts = q.shape[0]
+    steps = round(duration / dt)
+    t = np.arange(steps + 1) * dt
+
+    elbow = getattr(controller, "elbow", "up")
+
+    def reference_at(time: float) -> Reference:
+        if controller.needs_joint_reference:
+            return joint_reference(
+                arm, trajectory, time, rollouts, elbow, controller.singular_tolerance
+            )
+        x_desired = trajectory.position(np.asarray(time))
+        xdot_desired = trajectory.velocity(np.asarray(time))
+        return Reference(
+            np.broadcast_to(x_desired, (rollouts, 2)), np.broadcast_to(xdot_desired, (rollouts, 2))
+        )
+
+    def velocity(time: float, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, Reference]:
+        reference = reference_at(time)
+        command = controller.command(arm, state, reference)
+        return command.qdot, command.sigma_min, reference
+
+    shape = (steps + 1, rollouts)
+    q_history = np.empty((*shape, arm.dof))
+    qdot_history = np.empty((*shape, arm.dof))
+    x_desired_history = np.empty((*shape, 2))
+    sigma_history = np.empty(shape)
+    alive = np.ones(rollouts, dtype=bool)
+    diverged_at = np.full(rollouts, -1)
+
+    for k in range(steps + 1):
+        time = t[k]
+        qdot, sigma_min, reference = velocity(time, q)
+        # A frozen (diverged) rollout stays still; a non-finite command freezes it now.
+        finite = np.all(np.isfinite(qdot), axis=-1)
+        newly = alive & ~finite
+        diverged_at[newly] = k
+        alive &= finite
+        qdot = np.where(alive[:, None], qdot, 0.0)
+        q_history[k] = q
+        qdot_history[k] = qdot
+        x_desired_history[k] = reference.x
+        sigma_history[k] = np.where(np.isfinite(sigma_min), sigma_min, 0.0)
+        if k == steps:
+            break
+        if integrator == "euler":
+            step = dt * qdot
+        else:
+            k2, _, _ = velocity(time + 0.5 * dt, q + 0.5 * dt * qdot)
+            k3, _, _ = velocity(time + 0.5 * dt, q + 0.5 * dt * k2)
+            k4, _, _ = velocity(time + dt, q + dt * k3)
+            step = dt / 6.0 * (qdot + 2.0 * k2 + 2.0 * k3 + k4)
+        q_next = q + step
+        ok = alive & np.all(np.isfinite(q_next) & (np.abs(q_next) < DIVERGENCE_BOUND), axis=-1)
+        newly = alive & ~ok
+        diverged_at[newly] = k + 1
+        alive &= ok
+        q = np.where(alive[:, None], q_next, q)
+
+    x_history = arm.forward_kinematics(q_history)  # (T+1, R, 2)
+    error = x_desired_history - x_history
+    near_singular = sigma_history < controller.singular_tolerance
+    jump = np.zeros(shape, dtype=bool)
+    jump[1:] = np.linalg.norm(np.diff(qdot_history, axis=0), axis=-1) > speed_jump
+    singular = near_singular | jump
+    status = np.where(singular.any(axis=0), "singular", "ok").astype(object)
+    status[diverged_at >= 0] = "diverged"
+    return Rollouts(
+        t=t,
+        q=q_history,
+        qdot=qdot_history,
+        x=x_history,
+        x_desired=x_desired_history,
+        error=error,
+        sigma_min=sigma_history,
+        near_singular=near_singular,
+        speed_jump=jump,
+        singular=singular,
+        status=status.astype(str),
+        diverged_at=diverged_at,
+    )
+
+
+def configurations_reaching(
+    arm: Arm,
+    target: np.ndarray,
+    count: int,
+    rng: np.random.Generator,
+    elbow: str = "up",
+) -> np.ndarray:
+    """``count`` configurations ``(count, n)`` whose end effector is at ``target: (2,)``.
+
+    2-DOF arms: the closed-form IK on ``elbow``'s branch, repeated. Redundant arms: the first
+    from a fixed seed (every joint bent by +0.5 rad, the "elbow-up" family), the others by
+    damped-Newton IK from seeds drawn uniformly over the joint limits — samples of the arm's
+    self-motion manifold. Raises :class:`ManipError` if the target is not reachable.
+    """
+    target = np.asarray(target, dtype=float)
+    if arm.dof == 2:
+        q, reachable = arm.inverse_kinematics(target, elbow=elbow)  # type: ignore[arg-type]
+        if not reachable:
+            raise ManipError(f"target {target.tolist()} is outside the arm's workspace")
+        return np.repeat(q[None], count, axis=0)
+    lower = np.where(np.isfinite(arm.lower), arm.lower, -np.pi)
+    upper = np.where(np.isfinite(arm.upper), arm.upper, np.pi)
+    found: list[np.ndarray] = []
+    seeds = np.full((1, arm.dof), 0.5)
+    # Oversample: some seeds converge outside the limits or not at all.
+    attempts = 0
+    while sum(len(f) for f in found) < count and attempts < 20:
+        random_seeds = rng.uniform(lower, upper, size=(max(2 * count, 8), arm.dof))
+        seeds = random_seeds if attempts else np.concatenate([seeds, random_seeds])
+        q, converged = arm.inverse_kinematics_numeric(
+            np.broadcast_to(target, (len(seeds), 2)), seeds
+        )
+        found.append(q[converged])
+        attempts += 1
+    solutions = np.concatenate(found)[:count]
+    if len(solutions) < count:
+        raise ManipError(
+            f"target {target.tolist()}: found only {len(solutions)} of {count} configurations"
+        )
+    return np.where(arm.is_revolute, wrap_angle(solutions), solutions)

@@ -1,0 +1,147 @@
+"""Workspace analysis: a metric over the reachable workspace and where it peaks.
+
+Two ways to cover the workspace:
+
+- :func:`task_space_grid` — a rectangular grid of the task plane, closed-form IK at every
+  point (2-DOF arms), masked to the points the arm reaches within its joint limits;
+- :func:`joint_space_grid` — a regular grid over the joint limits mapped by FK, which works
+  for any arm, redundant ones included. :func:`bin_to_task_grid` turns it into a task-plane
+  map (the best or worst value among the configurations that reach each cell).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from manip.arm import Arm, Elbow
+from manip.errors import ManipError
+from manip.metrics import metric_function
+
+
+@dataclass(frozen=True)
+class Extremum:
+    """Where a metric takes its smallest or largest value."""
+
+    value: float
+    x: np.ndarray  # (2,) task coordinates
+    q: np.ndarray  # (n,) joint coordinates
+
+
+@dataclass(frozen=True)
+class TaskGrid:
+    """A metric over a rectangular task-plane grid (``ny x nx`` points, row 0 at the bottom).
+
+    Attributes:
+        x_axis: ``(nx,)`` and ``y_axis``: ``(ny,)`` grid coordinates.
+        points: ``(ny, nx, 2)`` task coordinates.
+        reachable: ``(ny, nx)`` mask of the points the arm reaches within its limits.
+        q: ``(ny, nx, n)`` IK solutions (NaN where unreachable).
+        values: ``(ny, nx)`` metric (NaN where unreachable).
+        metric: the metric's name.
+    """
+
+    x_axis: np.ndarray
+    y_axis: np.ndarray
+    points: np.ndarray
+    reachable: np.ndarray
+    q: np.ndarray
+    values: np.ndarray
+    metric: str
+
+
+@dataclass(frozen=True)
+class JointGrid:
+    """A metric on a joint-space grid: ``q: (N, n)``, ``points: (N, 2)``, ``values: (N,)``."""
+
+    q: np.ndarray
+    points: np.ndarray
+    values: np.ndarray
+    metric: str
+
+
+def square_axes(arm: Arm, resolution: int) -> tuple[np.ndarray, np.ndarray]:
+    """Axes of a ``resolution x resolution`` grid over the square ``[-reach, reach]²``."""
+    if resolution < 2:
+        raise ManipError(f"grid.resolution: {resolution} must be >= 2 points per axis")
+    reach = arm.reach
+    axis = np.linspace(-reach, reach, resolution)
+    return axis, axis.copy()
+
+
+def task_space_grid(arm: Arm, metric: str, resolution: int, elbow: Elbow = "up") -> TaskGrid:
+    """The metric at every reachable point of a ``resolution²`` task-plane grid (2-DOF arms)."""
+    metric_of = metric_function(metric)
+    x_axis, y_axis = square_axes(arm, resolution)
+    points = np.stack(np.meshgrid(x_axis, y_axis, indexing="xy"), axis=-1)  # (ny, nx, 2)
+    q, reachable = arm.inverse_kinematics(points, elbow=elbow)  # (ny, nx, n), (ny, nx)
+    values = np.where(reachable, metric_of(arm.jacobian(q)), np.nan)
+    q = np.where(reachable[..., None], q, np.nan)
+    return TaskGrid(x_axis, y_axis, points, reachable, q, values, metric)
+
+
+def joint_space_grid(arm: Arm, metric: str, resolution: int) -> JointGrid:
+    """The metric on ``resolution`` samples per joint over the joint limits (any arm).
+
+    Revolute joints with full-turn limits are sampled without the duplicate endpoint.
+    """
+    if resolution < 2:
+        raise ManipError(f"grid.resolution: {resolution} must be >= 2 points per joint")
+    metric_of = metric_function(metric)
+    axes = []
+    for joint, (lo, hi) in zip(arm.joints, arm.limits, strict=True):
+        full_turn = joint == "R" and hi - lo >= 2.0 * np.pi - 1e-12
+        axes.append(np.linspace(lo, hi, resolution, endpoint=not full_turn))
+    q = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, arm.dof)  # (N, n)
+    return JointGrid(q, arm.forward_kinematics(q), metric_of(arm.jacobian(q)), metric)
+
+
+def bin_to_task_grid(
+    points: np.ndarray,
+    values: np.ndarray,
+    x_axis: np.ndarray,
+    y_axis: np.ndarray,
+    reduce: Literal["max", "min"] = "max",
+) -> np.ndarray:
+    """Reduce scattered ``values: (N,)`` at ``points: (N, 2)`` onto the cells of a grid.
+
+    Each sample goes to the nearest grid node; returns ``(ny, nx)`` with NaN where no sample
+    landed. ``reduce="max"`` gives the best value reachable at each cell.
+    """
+    dx = x_axis[1] - x_axis[0]
+    dy = y_axis[1] - y_axis[0]
+    column = np.rint((points[:, 0] - x_axis[0]) / dx).astype(np.int64)
+    row = np.rint((points[:, 1] - y_axis[0]) / dy).astype(np.int64)
+    inside = (column >= 0) & (column < x_axis.size) & (row >= 0) & (row < y_axis.size)
+    flat = row[inside] * x_axis.size + column[inside]
+    fill = -np.inf if reduce == "max" else np.inf
+    grid = np.full(x_axis.size * y_axis.size, fill)
+    (np.maximum if reduce == "max" else np.minimum).at(grid, flat, values[inside])
+    landed = np.bincount(flat, minlength=grid.size) > 0
+    grid[~landed] = np.nan
+    return grid.reshape(y_axis.size, x_axis.size)
+
+
+def metric_extrema(
+    values: np.ndarray, points: np.ndarray, q: np.ndarray
+) -> tuple[Extremum, Extremum]:
+    """Smallest and largest finite value with their task and joint coordinates.
+
+    ``values: (...)``, ``points: (..., 2)``, ``q: (..., n)``; NaN entries (unreachable) are
+    ignored; ``inf`` (a condition number at a singularity) counts as the largest value.
+    """
+    flat_values = values.reshape(-1)
+    valid = ~np.isnan(flat_values)
+    if not valid.any():
+        raise ManipError("workspace: no reachable point on the grid; raise grid.resolution")
+    flat_points = points.reshape(-1, 2)
+    flat_q = q.reshape(-1, q.shape[-1])
+    candidates = np.flatnonzero(valid)
+    low = candidates[np.argmin(flat_values[candidates])]
+    high = candidates[np.argmax(flat_values[candidates])]
+    return (
+        Extremum(float(flat_values[low]), flat_points[low].copy(), flat_q[low].copy()),
+        Extremum(float(flat_values[high]), flat_points[high].copy(), flat_q[high].copy()),
+    )
