@@ -1,0 +1,25 @@
+# manip-run's primary config. Groups: task, arm, metric, trajectory, controller, experiment.
+defaults:
+  - manip_schema
+  - task: workspace
+  - arm: rr
+  - metric: isotropy
+  - trajectory: circle
+  - controller: pseudoinverse
+  - optional experiment: null
+  - override hydra/help: manip
+  - _self_
+
+seed: 0
+
+hydra:
+  run:
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false
+  callbacks:
+    sweep_table:
+      _target_: runner.sweep.SweepTableCallback

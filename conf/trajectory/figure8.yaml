@@ -1,0 +1,9 @@
+# A Lissajous figure-eight crossing itself at the centre.
+name: figure8
+center: null
+radii: null
+size: 0.5
+aspect: 1.0
+rotation: 0.0
+period: 10.0
+phase: 0.0

@@ -1,0 +1,5 @@
+"""``python -m runner`` does what ``manip-run`` does."""
+
+from runner.app import main
+
+main()

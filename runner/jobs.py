@@ -1,0 +1,328 @@
+"""The two kinds of job. Each takes a composed config and an output directory, computes with
+:mod:`manip`, and writes ``run.rrd``, ``summary.parquet`` and a long table.
+
+They do not depend on Hydra's runtime state, so tests can call them on a config from
+``compose()``; :mod:`runner.app` supplies the output directory and the job's overrides.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig
+
+from manip.arm import Arm
+from manip.ellipses import manipulability_ellipses
+from manip.metrics import metric_function
+from manip.simulation import Rollouts, configurations_reaching, simulate
+from manip.workspace import (
+    Extremum,
+    bin_to_task_grid,
+    joint_space_grid,
+    metric_extrema,
+    square_axes,
+    task_space_grid,
+)
+from runner import recording
+from runner.build import Job, build_job, plain
+from runner.tables import GRID, RECORDING, SUMMARY, TIMESERIES, flatten_config, write_parquet
+
+APPLICATION_ID = "manip"
+
+
+@dataclass(frozen=True)
+class JobContext:
+    """What the launcher knows about a job: where it writes and how it was asked for."""
+
+    output_dir: Path
+    overrides: list[str] = field(default_factory=list)
+    job_number: int = 0
+
+    @property
+    def name(self) -> str:
+        return " ".join(self.overrides) if self.overrides else "defaults"
+
+
+def run_job(cfg: DictConfig, context: JobContext) -> pd.DataFrame:
+    """Check the config, run the job it describes, write its files; returns the summary table.
+
+    Raises :class:`runner.build.ConfigError` before any work for a bad value.
+    """
+    started = time.perf_counter()
+    job = build_job(cfg)
+    context.output_dir.mkdir(parents=True, exist_ok=True)
+    config_columns = flatten_config(cfg)
+    rec = recording.open_recording(APPLICATION_ID, context.name, config_columns)
+    if job.task == "workspace":
+        summary, table, blueprint = _workspace(cfg, job, rec)
+        table_name = GRID
+    else:
+        summary, table, blueprint = _tracking(cfg, job, rec)
+        table_name = TIMESERIES
+    write_parquet(table, context.output_dir / table_name)
+    recording.save_recording(rec, context.output_dir / RECORDING, blueprint)
+    summary.insert(0, "job", context.job_number)
+    summary["overrides"] = context.name
+    summary["wall_time_s"] = time.perf_counter() - started
+    for key, value in config_columns.items():
+        summary[key] = value
+    # The summary goes last: its presence means the job's other files are complete.
+    write_parquet(summary, context.output_dir / SUMMARY)
+    return summary
+
+
+# ---------------------------------------------------------------------- workspace
+def _extremum_columns(prefix: str, extremum: Extremum) -> dict[str, float]:
+    columns = {f"{prefix}_x": float(extremum.x[0]), f"{prefix}_y": float(extremum.x[1])}
+    columns.update({f"{prefix}_q{i + 1}": float(v) for i, v in enumerate(extremum.q)})
+    return columns
+
+
+def _ellipse_configurations(cfg: DictConfig, arm: Arm, joint_samples=None) -> np.ndarray:
+    """Configurations ``(N, n)`` on the sparse ellipse grid.
+
+    2-DOF arms: closed-form IK at the reachable nodes. Redundant arms: at each node, the
+    joint-grid sample nearest to it within half a cell, with the best metric.
+    """
+    resolution = int(cfg.grid.ellipse_resolution)
+    # The sparse grid's outer nodes sit on the reach circle, where every arm is singular;
+    # one extra node per side keeps the drawn ellipses inside the workspace.
+    x_axis, y_axis = square_axes(arm, resolution + 2)
+    x_axis, y_axis = x_axis[1:-1], y_axis[1:-1]
+    nodes = np.stack(np.meshgrid(x_axis, y_axis, indexing="xy"), axis=-1).reshape(-1, 2)
+    if joint_samples is None:
+        q, reachable = arm.inverse_kinematics(nodes, elbow=plain(cfg.grid.elbow))
+        return q[reachable]
+    points, values, q = joint_samples
+    spacing = x_axis[1] - x_axis[0] if x_axis.size > 1 else arm.reach
+    column = np.rint((points[:, 0] - x_axis[0]) / spacing).astype(np.int64)
+    row = np.rint((points[:, 1] - y_axis[0]) / spacing).astype(np.int64)
+    node_index = row * x_axis.size + column
+    near = (
+        (column >= 0)
+        & (column < x_axis.size)
+        & (row >= 0)
+        & (row < y_axis.size)
+        & (
+            np.linalg.norm(points - nodes[np.clip(node_index, 0, len(nodes) - 1)], axis=-1)
+            < 0.25 * spacing
+        )
+        & np.isfinite(values)
+    )
+    # Best value first within each node, then the first row of each node.
+    order = np.lexsort((-values[near], node_index[near]))
+    _, first = np.unique(node_index[near][order], return_index=True)
+    return q[near][order][first]
+
+
+def _workspace(cfg: DictConfig, job: Job, rec):
+    arm, metric = job.arm, job.metric
+    resolution = int(cfg.grid.resolution)
+    if arm.dof == 2:
+        grid = task_space_grid(arm, metric, resolution, elbow=plain(cfg.grid.elbow))
+        low, high = metric_extrema(grid.values, grid.points, grid.q)
+        heat_map = grid.values
+        x_axis, y_axis = grid.x_axis, grid.y_axis
+        reachable = grid.reachable
+        table = {"x": grid.points[reachable][:, 0], "y": grid.points[reachable][:, 1]}
+        for i in range(arm.dof):
+            table[f"q{i + 1}"] = grid.q[reachable][:, i]
+        table[metric] = grid.values[reachable]
+        values = grid.values[reachable]
+        ellipse_q = _ellipse_configurations(cfg, arm)
+        samples = "task_grid"
+    else:
+        grid = joint_space_grid(arm, metric, int(cfg.grid.joint_resolution))
+        low, high = metric_extrema(grid.values, grid.points, grid.q)
+        x_axis, y_axis = square_axes(arm, resolution)
+        # A redundant arm reaches each point with many configurations: show the best.
+        heat_map = bin_to_task_grid(grid.points, grid.values, x_axis, y_axis, reduce="max")
+        table = {"x": grid.points[:, 0], "y": grid.points[:, 1]}
+        for i in range(arm.dof):
+            table[f"q{i + 1}"] = grid.q[:, i]
+        table[metric] = grid.values
+        values = grid.values
+        ellipse_q = _ellipse_configurations(cfg, arm, (grid.points, grid.values, grid.q))
+        samples = "joint_grid"
+    ellipses = manipulability_ellipses(arm, ellipse_q, scale=float(cfg.grid.ellipse_scale))
+
+    recording.log_heatmap(
+        rec,
+        heat_map,
+        (float(x_axis[0]), float(x_axis[-1])),
+        (float(y_axis[0]), float(y_axis[-1])),
+        metric,
+    )
+    inner, outer = arm.radial_range
+    if arm.joints[0] == "R" and arm.limits[0][1] - arm.limits[0][0] >= 2 * np.pi - 1e-9:
+        phase = np.linspace(0.0, 2.0 * np.pi, 256)
+        circle = np.stack([np.cos(phase), np.sin(phase)], axis=-1)
+        recording.log_boundary(rec, [r * circle for r in (inner, outer) if r > 0])
+    recording.log_ellipses(rec, ellipses.outlines, ellipses.centers, ellipses.axes)
+    recording.log_arm_poses(rec, "min", arm.joint_positions(low.q), f"{metric} min {low.value:.4g}")
+    recording.log_arm_poses(
+        rec, "max", arm.joint_positions(high.q), f"{metric} max {high.value:.4g}"
+    )
+    recording.log_points(
+        rec,
+        "extrema",
+        np.stack([low.x, high.x]),
+        [f"min {low.value:.4g}", f"max {high.value:.4g}"],
+    )
+
+    summary = {
+        "task": "workspace",
+        "status": "ok",
+        "error": "",
+        "arm": arm.name,
+        "metric": metric,
+        "min": low.value,
+        "max": high.value,
+        "mean": float(np.mean(values)),
+        "median": float(np.median(values)),
+        "points": int(values.size),
+        "samples": samples,
+        **_extremum_columns("argmin", low),
+        **_extremum_columns("argmax", high),
+        "ellipses": len(ellipses.centers),
+    }
+    blueprint = recording.workspace_blueprint(
+        metric,
+        x_range=(float(x_axis[0]), float(x_axis[-1])),
+        y_range=(float(y_axis[0]), float(y_axis[-1])),
+    )
+    return pd.DataFrame([summary]), pd.DataFrame(table), blueprint
+
+
+# ---------------------------------------------------------------------- tracking
+def initial_configurations(cfg: DictConfig, job: Job) -> np.ndarray:
+    """``(R, n)`` start configurations: on the path's first point, plus the initial error.
+
+    Rollout 0 adds ``sim.initial_error`` to every joint; the others start from other
+    configurations that reach the first point (for a redundant arm, samples of its
+    self-motion) plus a random offset of at most ``sim.initial_error`` per joint.
+    """
+    arm = job.arm
+    rollouts = int(cfg.sim.rollouts)
+    rng = np.random.default_rng(int(cfg.seed))
+    start = job.trajectory.position(np.asarray(0.0))
+    q = configurations_reaching(arm, start, rollouts, rng, elbow=plain(cfg.controller.elbow))
+    error = float(cfg.sim.initial_error)
+    offsets = np.full((rollouts, arm.dof), error)
+    offsets[1:] = rng.uniform(-error, error, size=(rollouts - 1, arm.dof))
+    return q + offsets
+
+
+def logged_rollouts(rollouts: Rollouts, limit: int) -> list[int]:
+    """Which rollouts get full series in the recording: the worst, the best, then the first few.
+
+    Every rollout is in the parquet tables; a recording with hundreds of arm animations
+    would not be usable in the viewer.
+    """
+    final_error = rollouts.error_norm[-1]
+    priority = [int(np.argmax(final_error)), int(np.argmin(final_error)), *range(len(final_error))]
+    return sorted(list(dict.fromkeys(priority))[:limit])
+
+
+def _tracking(cfg: DictConfig, job: Job, rec):
+    arm = job.arm
+    q_initial = initial_configurations(cfg, job)
+    result = simulate(
+        arm,
+        job.trajectory,
+        job.controller,
+        q_initial,
+        dt=float(cfg.sim.dt),
+        duration=float(cfg.sim.duration),
+        integrator=plain(cfg.sim.integrator),
+        speed_jump=float(cfg.sim.speed_jump),
+    )
+    steps, count = result.sigma_min.shape
+    metric_values = metric_function(job.metric)(arm.jacobian(result.q))  # (T+1, R)
+    error_norm = result.error_norm  # (T+1, R)
+    speed = np.abs(result.qdot).max(axis=-1)  # (T+1, R)
+
+    summary = pd.DataFrame(
+        {
+            "task": "tracking",
+            "rollout": np.arange(count),
+            "status": result.status,
+            "error": "",
+            "arm": arm.name,
+            "metric": job.metric,
+            "error_initial": error_norm[0],
+            "error_final": error_norm[-1],
+            "error_max": error_norm.max(axis=0),
+            "error_rms": np.sqrt(np.mean(error_norm**2, axis=0)),
+            "qdot_max": speed.max(axis=0),
+            "sigma_min": result.sigma_min.min(axis=0),
+            "singular_steps": result.singular.sum(axis=0),
+            "near_singular_steps": result.near_singular.sum(axis=0),
+            "speed_jump_steps": result.speed_jump.sum(axis=0),
+            "metric_min": metric_values.min(axis=0),
+            "metric_mean": metric_values.mean(axis=0),
+            **{f"q{i + 1}_initial": q_initial[:, i] for i in range(arm.dof)},
+        }
+    )
+
+    # Long table: rollout-major so that one rollout's rows are contiguous.
+    def long(values: np.ndarray) -> np.ndarray:
+        return np.swapaxes(values, 0, 1).reshape(-1, *values.shape[2:])
+
+    table = {
+        "rollout": np.repeat(np.arange(count, dtype=np.int32), steps),
+        "step": np.tile(np.arange(steps, dtype=np.int32), count),
+        "t": np.tile(result.t, count),
+    }
+    q_long, qdot_long = long(result.q), long(result.qdot)
+    for i in range(arm.dof):
+        table[f"q{i + 1}"] = q_long[:, i]
+    for i in range(arm.dof):
+        table[f"qdot{i + 1}"] = qdot_long[:, i]
+    x_long, xd_long, e_long = long(result.x), long(result.x_desired), long(result.error)
+    table.update(
+        {
+            "x": x_long[:, 0],
+            "y": x_long[:, 1],
+            "x_d": xd_long[:, 0],
+            "y_d": xd_long[:, 1],
+            "error": long(error_norm),
+            "error_x": e_long[:, 0],
+            "error_y": e_long[:, 1],
+            job.metric: long(metric_values),
+            "sigma_min": long(result.sigma_min),
+            "singular": long(result.singular),
+            "near_singular": long(result.near_singular),
+            "speed_jump": long(result.speed_jump),
+        }
+    )
+
+    shown = logged_rollouts(result, int(cfg.recording.max_rollouts))
+    recording.log_paths(
+        rec, result.x_desired[:, 0], np.swapaxes(result.x[:, shown], 0, 1), rollouts=shown
+    )
+    joint_names = [f"q{i + 1}" for i in range(arm.dof)]
+    for r in shown:
+        recording.log_arm_animation(rec, result.t, arm.joint_positions(result.q[:, r]), r)
+        series = {
+            "error": (np.column_stack([error_norm[:, r], result.error[:, r]]), ["norm", "x", "y"]),
+            "q": (result.q[:, r], joint_names),
+            "qdot": (result.qdot[:, r], [f"qdot{i + 1}" for i in range(arm.dof)]),
+            "metric": (metric_values[:, r], [job.metric]),
+        }
+        for kind, (values, names) in series.items():
+            entity = recording.tracking_series_entity(kind, r)
+            recording.log_time_series(rec, entity, result.t, values, names)
+        recording.log_time_series(
+            rec,
+            recording.tracking_series_entity("singular", r),
+            result.t,
+            result.singular[:, r].astype(float),
+            ["singular"],
+            style="points",
+        )
+    return summary, pd.DataFrame(table), recording.tracking_blueprint(shown)

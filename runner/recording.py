@@ -1,0 +1,706 @@
+"""Rerun recordings for the runner's jobs: pure functions over NumPy arrays.
+
+Every function takes an explicit :class:`rerun.RecordingStream` (never the global one), so
+several jobs can record in one process. Nothing here imports ``manip`` or hydra.
+
+Life cycle (rerun-sdk 0.41)::
+
+    rec = open_recording("manip", "workspace rr manipulability", {"arm.name": "rr", ...})
+    log_heatmap(rec, ...)  # any of the log_* functions, in any order
+    save_recording(rec, path, workspace_blueprint("manipulability"))
+
+A new ``RecordingStream`` starts on a buffered in-memory sink; ``save()`` drains that buffer into
+the file before streaming the rest, so data logged before :func:`save_recording` is in the file
+(the tests check this). :func:`save_recording` flushes and disconnects, which writes the footer:
+the file is complete when it returns, and ``rec`` must not be logged to afterwards.
+
+Entity layout
+-------------
+Rerun's 2D views are y-down. Each spatial view has its origin at a root entity
+(``workspace`` or ``tracking``) whose only child ``<root>/world`` carries a static
+``Transform3D(scale=[1, -1, 1])``; everything spatial is logged under that child in world
+coordinates (x right, y up). A transform on a view's origin entity itself would be ignored.
+
+Workspace job (all static)::
+
+    workspace/world                      Transform3D: y flip
+    workspace/world/heatmap              Transform3D (translation + scale) + DepthImage + AnyValues
+    workspace/world/boundary             LineStrips2D, one closed strip per boundary component
+    workspace/world/ellipses             LineStrips2D, all N ellipse outlines in one batch
+    workspace/world/ellipses/axes        Arrows2D, 2 N principal semi-axes from the centres
+    workspace/world/arm/<name>           LineStrips2D + Points2D, one arm pose
+    workspace/world/<entity>             Points2D markers (log_points, e.g. "markers/argmin")
+
+Tracking job (timelines ``time``: duration in seconds, ``step``: sequence 0..T-1)::
+
+    tracking/world                       Transform3D: y flip
+    tracking/world/path/desired          LineStrips2D, static
+    tracking/world/path/rollout_<r>      LineStrips2D, static
+    tracking/world/arm/rollout_<r>       LineStrips2D + Points2D, one row per time step
+    tracking/<kind>/rollout_<r>          Scalars (T rows, C per row), static SeriesLines/Points,
+                                         kind in TRACKING_SERIES (see tracking_series_entity)
+
+Static styling (colours, names, radii, series styles) is logged once per entity; bulk temporal
+data goes through ``send_columns`` with whole arrays, never a Python loop over time steps.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import uuid
+import weakref
+import zlib
+from collections.abc import Mapping, Sequence
+from typing import Literal
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+__all__ = [
+    "HEATMAP_ENTITY",
+    "NO_DATA_COLOR",
+    "NO_DATA_ENTITY",
+    "TRACKING_ROOT",
+    "TRACKING_SERIES",
+    "TRACKING_WORLD",
+    "WORKSPACE_ROOT",
+    "WORKSPACE_WORLD",
+    "arm_animation_entity",
+    "arm_pose_entity",
+    "log_arm_animation",
+    "log_arm_poses",
+    "log_boundary",
+    "log_ellipses",
+    "log_heatmap",
+    "log_paths",
+    "log_points",
+    "log_time_series",
+    "open_recording",
+    "path_entity",
+    "rollout_color",
+    "save_recording",
+    "tracking_blueprint",
+    "tracking_series_entity",
+    "workspace_blueprint",
+]
+
+WORKSPACE_ROOT = "workspace"
+WORKSPACE_WORLD = f"{WORKSPACE_ROOT}/world"
+TRACKING_ROOT = "tracking"
+TRACKING_WORLD = f"{TRACKING_ROOT}/world"
+
+HEATMAP_ENTITY = f"{WORKSPACE_WORLD}/heatmap"
+NO_DATA_ENTITY = f"{HEATMAP_ENTITY}/no_data"
+BOUNDARY_ENTITY = f"{WORKSPACE_WORLD}/boundary"
+ELLIPSES_ENTITY = f"{WORKSPACE_WORLD}/ellipses"
+ELLIPSE_AXES_ENTITY = f"{ELLIPSES_ENTITY}/axes"
+
+#: Time-series kinds of a tracking job, in the order the tracking blueprint stacks them, with
+#: the title of their plot.
+TRACKING_SERIES: dict[str, str] = {
+    "error": "tracking error",
+    "q": "joint positions q",
+    "qdot": "joint velocities q̇",
+    "metric": "metric along the path",
+    "singular": "singularity flags",
+}
+
+TIME_TIMELINE = "time"
+STEP_TIMELINE = "step"
+PROPERTIES_NAME = "config"
+
+#: Tableau-10 colours (RGB, uint8), used for rollouts, series and arms.
+PALETTE = np.array(
+    [
+        [31, 119, 180],
+        [255, 127, 14],
+        [44, 160, 44],
+        [214, 39, 40],
+        [148, 103, 189],
+        [140, 86, 75],
+        [227, 119, 194],
+        [127, 127, 127],
+        [188, 189, 34],
+        [23, 190, 207],
+    ],
+    dtype=np.uint8,
+)
+BOUNDARY_COLOR = np.array([255, 255, 255], dtype=np.uint8)
+ELLIPSE_COLOR = np.array([230, 230, 230], dtype=np.uint8)
+MAJOR_AXIS_COLOR = np.array([255, 127, 14], dtype=np.uint8)
+MINOR_AXIS_COLOR = np.array([23, 190, 207], dtype=np.uint8)
+DESIRED_PATH_COLOR = np.array([200, 200, 200], dtype=np.uint8)
+MARKER_COLOR = np.array([255, 255, 255], dtype=np.uint8)
+#: Colour of heat-map cells without data, also the workspace view's background.
+NO_DATA_COLOR = np.array([40, 40, 40], dtype=np.uint8)
+
+# 2D draw order: higher is drawn on top.
+_DRAW_HEATMAP = -10.0
+_DRAW_NO_DATA = -9.0
+_NO_DATA_OPACITY = 0.99
+_DRAW_BOUNDARY = 20.0
+_DRAW_ELLIPSES = 25.0
+_DRAW_PATHS = 28.0
+_DRAW_ARM = 30.0
+_DRAW_MARKERS = 40.0
+
+# Radii in UI points (screen-size, independent of the workspace's scale).
+_LINE_RADIUS = rr.Radius.ui_points(1.0)
+_ARM_LINE_RADIUS = rr.Radius.ui_points(2.5)
+_JOINT_RADIUS = rr.Radius.ui_points(4.0)
+_MARKER_RADIUS = rr.Radius.ui_points(6.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# Recording life cycle
+# ---------------------------------------------------------------------------------------------
+
+
+def open_recording(
+    application_id: str,
+    recording_name: str,
+    properties: Mapping[str, object],
+    *,
+    recording_id: str | None = None,
+) -> rr.RecordingStream:
+    """A new (non-global) recording named ``recording_name`` with ``properties`` stored.
+
+    ``properties`` is a flat mapping of dotted config keys to scalars or strings, e.g.
+    ``{"arm.name": "rr", "controller.gain": 5.0}``; it is sent as one recording property
+    ``config`` (an ``AnyValues`` with one component per key, read back under
+    ``/__properties/config``). ``None`` becomes the string ``"null"``, a homogeneous list of
+    numbers or bools a batch of values, anything else its ``str()``.
+
+    The stream buffers in memory until :func:`save_recording`.
+    """
+    rec = rr.RecordingStream(
+        application_id,
+        recording_id=recording_id if recording_id is not None else uuid.uuid4().hex,
+    )
+    rec.send_recording_name(recording_name)
+    if properties:
+        values = {key: _property_value(value) for key, value in properties.items()}
+        rec.send_property(PROPERTIES_NAME, rr.AnyValues(**values))
+    return rec
+
+
+def save_recording(
+    rec: rr.RecordingStream, path: pathlib.Path, blueprint: rrb.BlueprintLike | None
+) -> None:
+    """Write everything logged to ``rec`` so far to ``path``, with ``blueprint`` as default.
+
+    In rerun 0.41 ``save()`` drains the data buffered before the call into the file, so this
+    can run after all the logging. The stream is flushed and disconnected before returning,
+    which closes the file with its footer; log nothing to ``rec`` afterwards.
+    """
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rec.save(path, default_blueprint=blueprint)
+    rec.flush()
+    rec.disconnect()
+
+
+# ---------------------------------------------------------------------------------------------
+# Workspace job
+# ---------------------------------------------------------------------------------------------
+
+
+# World entities already flipped per recording, so the flip is logged once per recording.
+_Y_UP_LOGGED: weakref.WeakKeyDictionary[rr.RecordingStream, set[str]] = weakref.WeakKeyDictionary()
+
+
+def _log_y_up(rec: rr.RecordingStream, world: str) -> None:
+    """Make ``world`` (a child of a view origin) y-up by a static y flip, once per recording."""
+    done = _Y_UP_LOGGED.setdefault(rec, set())
+    if world not in done:
+        rec.log(world, rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
+        done.add(world)
+
+
+def log_heatmap(
+    rec: rr.RecordingStream,
+    values: np.ndarray,
+    x_range: tuple[float, float],
+    y_range: tuple[float, float],
+    metric_name: str,
+    *,
+    value_range: tuple[float, float] | None = None,
+    colormap: str = "Viridis",
+) -> None:
+    """A metric sampled on a grid as a colour-mapped image placed in world coordinates.
+
+    ``values`` is ``(ny, nx)``; sample ``(i, j)`` is at ``x = x_range[0] + j dx``,
+    ``y = y_range[0] + i dy`` with ``dx = (x_range[1] - x_range[0]) / (nx - 1)`` (the grid of
+    ``np.linspace(*x_range, nx)`` and ``np.linspace(*y_range, ny)``), so row 0 is the bottom.
+    Each pixel is centred on its sample.
+
+    The values are a ``DepthImage`` (rerun colour-maps it and shows the value under the cursor).
+    Its colour scale spans ``value_range``, by default the finite min and max (rerun's own guess
+    maps data within [0, 1] to [0, 1] and within [0, 255] to [0, 255]). Rerun 0.41 draws NaN
+    in a colour-mapped image as an opaque colour (the top of the map), so non-finite samples
+    (outside the reachable set) are covered by a child image ``heatmap/no_data``: opaque
+    :data:`NO_DATA_COLOR` there, transparent elsewhere. :func:`workspace_blueprint` paints the
+    view's background in that colour and makes the mask non-interactive, so no data is blank.
+    """
+    values = np.asarray(values, dtype=np.float32)  # (ny, nx)
+    if values.ndim != 2:
+        raise ValueError(f"values must be (ny, nx), got shape {values.shape}")
+    ny, nx = values.shape
+    x0, x1 = (float(v) for v in x_range)
+    y0, y1 = (float(v) for v in y_range)
+    dx = (x1 - x0) / (nx - 1) if nx > 1 else (x1 - x0 or 1.0)
+    dy = (y1 - y0) / (ny - 1) if ny > 1 else (y1 - y0 or 1.0)
+
+    finite = np.isfinite(values)
+    if value_range is None:
+        if finite.any():
+            value_range = (float(values[finite].min()), float(values[finite].max()))
+        else:
+            value_range = (0.0, 1.0)
+    lo, hi = value_range
+    if not hi > lo:
+        lo, hi = lo - 0.5, hi + 0.5
+
+    _log_y_up(rec, WORKSPACE_WORLD)
+    rec.log(
+        HEATMAP_ENTITY,
+        # Image space: pixel (row i, col j) covers [j, j + 1] x [i, i + 1].
+        rr.Transform3D(translation=[x0 - 0.5 * dx, y0 - 0.5 * dy, 0.0], scale=[dx, dy, 1.0]),
+        rr.DepthImage(
+            values,
+            meter=1.0,
+            colormap=colormap,
+            depth_range=(lo, hi),
+            draw_order=_DRAW_HEATMAP,
+            magnification_filter="Nearest",
+        ),
+        rr.AnyValues(
+            metric=metric_name,
+            value_min=lo,
+            value_max=hi,
+            x_range=np.array([x0, x1]),
+            y_range=np.array([y0, y1]),
+        ),
+        static=True,
+    )
+    if not finite.all():
+        mask = np.zeros((ny, nx, 4), dtype=np.uint8)  # (ny, nx, RGBA), transparent
+        mask[~finite] = [*NO_DATA_COLOR, 255]
+        rec.log(
+            NO_DATA_ENTITY,
+            rr.Image(
+                mask,
+                color_model="RGBA",
+                # The viewer's fallback opacity for an image stacked on another is 0.5, and at
+                # exactly 1.0 it draws the image opaque, ignoring per-pixel alpha.
+                opacity=_NO_DATA_OPACITY,
+                draw_order=_DRAW_NO_DATA,
+                magnification_filter="Nearest",
+            ),
+            static=True,
+        )
+
+
+def log_boundary(rec: rr.RecordingStream, outlines: Sequence[np.ndarray]) -> None:
+    """The reachable set's boundary: one closed polyline ``(K, 2)`` per component.
+
+    An outline whose last point differs from its first is closed by repeating the first.
+    """
+    strips = []
+    for outline in outlines:  # a handful of boundary components
+        points = _as_points(outline, "outline")  # (K, 2)
+        if len(points) > 1 and not np.array_equal(points[0], points[-1]):
+            points = np.concatenate([points, points[:1]])  # (K + 1, 2)
+        strips.append(points)
+    _log_y_up(rec, WORKSPACE_WORLD)
+    rec.log(
+        BOUNDARY_ENTITY,
+        rr.LineStrips2D(
+            strips, colors=BOUNDARY_COLOR, radii=_LINE_RADIUS, draw_order=_DRAW_BOUNDARY
+        ),
+        static=True,
+    )
+
+
+def log_ellipses(
+    rec: rr.RecordingStream, outlines: np.ndarray, centers: np.ndarray, axes: np.ndarray
+) -> None:
+    """Ellipses as one batched ``LineStrips2D`` plus their principal semi-axes as arrows.
+
+    ``outlines`` is ``(N, K, 2)``, ``centers`` ``(N, 2)``, ``axes`` ``(N, 2, 2)`` with
+    ``axes[k, 0]`` the major and ``axes[k, 1]`` the minor semi-axis vector (already scaled).
+    """
+    outlines = np.asarray(outlines, dtype=np.float64)  # (N, K, 2)
+    centers = _as_points(centers, "centers")  # (N, 2)
+    axes = np.asarray(axes, dtype=np.float64)  # (N, 2, 2)
+    n = len(centers)
+    if outlines.ndim != 3 or outlines.shape[0] != n or outlines.shape[2] != 2:
+        raise ValueError(f"outlines must be (N, K, 2) with N={n}, got {outlines.shape}")
+    if axes.shape != (n, 2, 2):
+        raise ValueError(f"axes must be (N, 2, 2) with N={n}, got {axes.shape}")
+
+    _log_y_up(rec, WORKSPACE_WORLD)
+    rec.log(
+        ELLIPSES_ENTITY,
+        rr.LineStrips2D(
+            outlines, colors=ELLIPSE_COLOR, radii=_LINE_RADIUS, draw_order=_DRAW_ELLIPSES
+        ),
+        static=True,
+    )
+    axis_colors = np.tile(np.stack([MAJOR_AXIS_COLOR, MINOR_AXIS_COLOR]), (n, 1))  # (2N, 3)
+    rec.log(
+        ELLIPSE_AXES_ENTITY,
+        rr.Arrows2D(
+            vectors=axes.reshape(-1, 2),  # (2N, 2)
+            origins=np.repeat(centers, 2, axis=0),  # (2N, 2)
+            colors=axis_colors,
+            radii=_LINE_RADIUS,
+            draw_order=_DRAW_ELLIPSES + 1.0,
+        ),
+        static=True,
+    )
+
+
+def arm_pose_entity(name: str) -> str:
+    """Entity of the arm pose ``name`` in the workspace view."""
+    return f"{WORKSPACE_WORLD}/arm/{name}"
+
+
+def log_arm_poses(
+    rec: rr.RecordingStream,
+    name: str,
+    joint_positions: np.ndarray,
+    label: str,
+    *,
+    color: Sequence[int] | None = None,
+) -> None:
+    """One static arm pose at ``workspace/world/arm/<name>``: links as a polyline, joints as points.
+
+    ``joint_positions`` is ``(n + 1, 2)``: base, each joint, end effector. ``label`` is shown on
+    the polyline. The colour defaults to a palette entry picked by ``name``.
+    """
+    points = _as_points(joint_positions, "joint_positions")  # (n + 1, 2)
+    rgb = _named_color(name) if color is None else np.asarray(color, dtype=np.uint8)
+    entity = arm_pose_entity(name)
+    _log_y_up(rec, WORKSPACE_WORLD)
+    rec.log(
+        entity,
+        rr.LineStrips2D(
+            [points],
+            colors=rgb,
+            radii=_ARM_LINE_RADIUS,
+            labels=[label],
+            show_labels=True,
+            draw_order=_DRAW_ARM,
+        ),
+        rr.Points2D(points, colors=rgb, radii=_JOINT_RADIUS, draw_order=_DRAW_ARM + 1.0),
+        static=True,
+    )
+
+
+def log_points(
+    rec: rr.RecordingStream,
+    entity: str,
+    points: np.ndarray,
+    labels: Sequence[str] | None = None,
+    *,
+    frame: str = WORKSPACE_WORLD,
+    color: Sequence[int] | None = None,
+) -> None:
+    """Static markers ``points`` ``(M, 2)`` at ``<frame>/<entity>`` (e.g. ``markers/argmin``).
+
+    ``frame`` is the y-up world entity of a view: :data:`WORKSPACE_WORLD` (default) or
+    :data:`TRACKING_WORLD`.
+    """
+    points = _as_points(points, "points")  # (M, 2)
+    if labels is not None and len(labels) != len(points):
+        raise ValueError(f"{len(labels)} labels for {len(points)} points")
+    rgb = MARKER_COLOR if color is None else np.asarray(color, dtype=np.uint8)
+    _log_y_up(rec, frame)
+    rec.log(
+        f"{frame}/{entity}",
+        rr.Points2D(
+            points,
+            colors=rgb,
+            radii=_MARKER_RADIUS,
+            labels=None if labels is None else list(labels),
+            show_labels=labels is not None,
+            draw_order=_DRAW_MARKERS,
+        ),
+        static=True,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Tracking job
+# ---------------------------------------------------------------------------------------------
+
+
+def path_entity(rollout: int | None) -> str:
+    """Entity of the actual path of ``rollout``, or of the desired path for ``None``."""
+    name = "desired" if rollout is None else f"rollout_{rollout}"
+    return f"{TRACKING_WORLD}/path/{name}"
+
+
+def arm_animation_entity(rollout: int) -> str:
+    """Entity of the animated arm of ``rollout``."""
+    return f"{TRACKING_WORLD}/arm/rollout_{rollout}"
+
+
+def tracking_series_entity(kind: str, rollout: int) -> str:
+    """Entity of the time series ``kind`` (a key of :data:`TRACKING_SERIES`) of ``rollout``."""
+    if kind not in TRACKING_SERIES:
+        raise ValueError(f"unknown tracking series {kind!r}, expected one of {[*TRACKING_SERIES]}")
+    return f"{TRACKING_ROOT}/{kind}/rollout_{rollout}"
+
+
+def rollout_color(rollout: int) -> np.ndarray:
+    """Colour ``(3,)`` of ``rollout`` (paths, arms), cycling through the palette."""
+    return PALETTE[rollout % len(PALETTE)]
+
+
+def log_paths(
+    rec: rr.RecordingStream,
+    desired: np.ndarray,
+    actual: np.ndarray,
+    rollouts: Sequence[int] | None = None,
+) -> None:
+    """Static end-effector paths: ``desired`` ``(T, 2)`` and ``actual`` ``(R, T, 2)``.
+
+    One ``LineStrips2D`` entity per rollout (``R`` is small) so each can be toggled;
+    ``rollouts`` gives their numbers (default ``0 .. R-1``).
+    """
+    desired = _as_points(desired, "desired")  # (T, 2)
+    actual = np.asarray(actual, dtype=np.float64)  # (R, T, 2)
+    if actual.ndim != 3 or actual.shape[2] != 2:
+        raise ValueError(f"actual must be (R, T, 2), got shape {actual.shape}")
+    _log_y_up(rec, TRACKING_WORLD)
+    rec.log(
+        path_entity(None),
+        rr.LineStrips2D(
+            [desired],
+            colors=DESIRED_PATH_COLOR,
+            radii=_ARM_LINE_RADIUS,
+            labels=["desired"],
+            draw_order=_DRAW_PATHS - 1.0,
+        ),
+        static=True,
+    )
+    numbers = range(len(actual)) if rollouts is None else rollouts
+    if len(numbers) != len(actual):
+        raise ValueError(f"{len(numbers)} rollout numbers for {len(actual)} paths")
+    for r, path in zip(numbers, actual, strict=True):  # a handful of rollouts
+        rec.log(
+            path_entity(r),
+            rr.LineStrips2D(
+                [path], colors=rollout_color(r), radii=_LINE_RADIUS, draw_order=_DRAW_PATHS
+            ),
+            static=True,
+        )
+
+
+def _time_indexes(t: np.ndarray, *, with_step: bool) -> list[rr.TimeColumn]:
+    """Index columns ``time`` (duration, seconds) and optionally ``step`` for ``t`` ``(T,)``."""
+    t = np.asarray(t, dtype=np.float64)  # (T,)
+    if t.ndim != 1:
+        raise ValueError(f"t must be (T,), got shape {t.shape}")
+    # Round to whole nanoseconds here: TimeColumn truncates t * 1e9 (2.05 s -> 2049999999 ns).
+    nanos = np.rint(t * 1e9).astype("timedelta64[ns]")  # (T,)
+    indexes = [rr.TimeColumn(TIME_TIMELINE, duration=nanos)]
+    if with_step:
+        indexes.append(rr.TimeColumn(STEP_TIMELINE, sequence=np.arange(len(t), dtype=np.int64)))
+    return indexes
+
+
+def log_arm_animation(
+    rec: rr.RecordingStream,
+    t: np.ndarray,
+    joint_positions: np.ndarray,
+    rollout: int,
+    *,
+    with_step: bool = True,
+) -> None:
+    """The arm of ``rollout`` over time, as columns: one polyline and ``n + 1`` joints per step.
+
+    ``t`` is ``(T,)`` in seconds, ``joint_positions`` ``(T, n + 1, 2)``. Colours and radii are
+    static; the geometry is one ``send_columns`` call with ``T`` rows.
+    """
+    joints = np.asarray(joint_positions, dtype=np.float64)  # (T, n + 1, 2)
+    if joints.ndim != 3 or joints.shape[2] != 2:
+        raise ValueError(f"joint_positions must be (T, n + 1, 2), got shape {joints.shape}")
+    num_steps, num_points, _ = joints.shape
+    indexes = _time_indexes(t, with_step=with_step)
+    if len(indexes[0].times) != num_steps:
+        raise ValueError(f"t has {len(indexes[0].times)} steps, joint_positions {num_steps}")
+
+    entity = arm_animation_entity(rollout)
+    rgb = rollout_color(rollout)
+    _log_y_up(rec, TRACKING_WORLD)
+    rec.log(
+        entity,
+        rr.LineStrips2D.from_fields(colors=rgb, radii=_ARM_LINE_RADIUS, draw_order=_DRAW_ARM),
+        rr.Points2D.from_fields(colors=rgb, radii=_JOINT_RADIUS, draw_order=_DRAW_ARM + 1.0),
+        static=True,
+    )
+    strips = rr.LineStrips2D.columns(strips=joints)  # T rows of one strip each
+    joint_points = rr.Points2D.columns(positions=joints.reshape(-1, 2)).partition(
+        lengths=np.full(num_steps, num_points)
+    )  # T rows of n + 1 points each
+    rec.send_columns(entity, indexes=indexes, columns=[*strips, *joint_points])
+
+
+def log_time_series(
+    rec: rr.RecordingStream,
+    entity: str,
+    t: np.ndarray,
+    values: np.ndarray,
+    names: Sequence[str],
+    *,
+    colors: np.ndarray | None = None,
+    style: Literal["lines", "points"] = "lines",
+    with_step: bool = True,
+) -> None:
+    """``C`` scalar series over time at ``entity`` as one ``send_columns`` call of ``T`` rows.
+
+    ``t`` is ``(T,)`` in seconds, ``values`` ``(T,)`` or ``(T, C)``, ``names`` the ``C`` series
+    names. Names and colours (``(C, 3)`` uint8, default the palette) are logged once as static
+    ``SeriesLines``, or ``SeriesPoints`` for ``style="points"`` (e.g. 0/1 singularity flags).
+    """
+    values = np.asarray(values, dtype=np.float64)
+    if values.ndim == 1:
+        values = values[:, None]  # (T, 1)
+    if values.ndim != 2:
+        raise ValueError(f"values must be (T,) or (T, C), got shape {values.shape}")
+    num_steps, num_series = values.shape
+    if len(names) != num_series:
+        raise ValueError(f"{len(names)} names for {num_series} series")
+    indexes = _time_indexes(t, with_step=with_step)
+    if len(indexes[0].times) != num_steps:
+        raise ValueError(f"t has {len(indexes[0].times)} steps, values {num_steps}")
+    if colors is None:
+        colors = PALETTE[np.arange(num_series) % len(PALETTE)]  # (C, 3)
+
+    if style == "lines":
+        series: rr.SeriesLines | rr.SeriesPoints = rr.SeriesLines(
+            colors=colors, names=list(names), widths=np.full(num_series, 1.5)
+        )
+    elif style == "points":
+        series = rr.SeriesPoints(
+            colors=colors,
+            names=list(names),
+            markers=["circle"] * num_series,
+            marker_sizes=np.full(num_series, 2.0),
+        )
+    else:
+        raise ValueError(f"style must be 'lines' or 'points', got {style!r}")
+    rec.log(entity, series, static=True)
+    rec.send_columns(entity, indexes=indexes, columns=rr.Scalars.columns(scalars=values))
+
+
+# ---------------------------------------------------------------------------------------------
+# Blueprints
+# ---------------------------------------------------------------------------------------------
+
+
+def workspace_blueprint(
+    metric_name: str,
+    *,
+    x_range: tuple[float, float] | None = None,
+    y_range: tuple[float, float] | None = None,
+) -> rrb.Blueprint:
+    """One y-up 2D view of ``workspace`` (heat map, boundary, ellipses, arms, markers).
+
+    The background is :data:`NO_DATA_COLOR`, so heat-map cells without data look blank.
+    ``x_range``/``y_range`` (world coordinates), when both given, set the initial visible
+    bounds. Side panels start collapsed: a workspace recording has no timeline to scrub.
+    """
+    bounds = None
+    if x_range is not None and y_range is not None:
+        # The view's origin is y-down: world y in [y0, y1] is view y in [-y1, -y0].
+        bounds = rrb.VisualBounds2D(
+            x_range=(float(x_range[0]), float(x_range[1])),
+            y_range=(-float(y_range[1]), -float(y_range[0])),
+        )
+    view = rrb.Spatial2DView(
+        origin=WORKSPACE_ROOT,
+        contents=f"{WORKSPACE_ROOT}/**",
+        name=f"{metric_name} over the workspace",
+        background=rrb.Background(kind="SolidColor", color=NO_DATA_COLOR),
+        visual_bounds=bounds,
+        # Hovering the heat map reports the DepthImage's value, not the mask's pixel.
+        overrides={NO_DATA_ENTITY: rrb.EntityBehavior(interactive=False)},
+    )
+    return rrb.Blueprint(
+        view,
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="collapsed"),
+        auto_views=False,
+    )
+
+
+def tracking_blueprint(rollouts: Sequence[int]) -> rrb.Blueprint:
+    """A y-up 2D view of the paths and the arms of ``rollouts`` next to stacked time plots.
+
+    All paths are shown; arms and time series only for ``rollouts``. One ``TimeSeriesView`` per
+    kind of :data:`TRACKING_SERIES` (error, q, qdot, metric, singular flags).
+    """
+    spatial = rrb.Spatial2DView(
+        origin=TRACKING_ROOT,
+        contents=[
+            f"+ {TRACKING_WORLD}/**",
+            f"- {TRACKING_WORLD}/arm/**",
+            *(f"+ {arm_animation_entity(r)}" for r in rollouts),
+        ],
+        name="end-effector paths",
+    )
+    plots = []
+    for kind, title in TRACKING_SERIES.items():  # five plots
+        axis_y = rrb.ScalarAxis(range=(-0.1, 1.1)) if kind == "singular" else None
+        plots.append(
+            rrb.TimeSeriesView(
+                origin=f"{TRACKING_ROOT}/{kind}",
+                contents=[f"+ {tracking_series_entity(kind, r)}" for r in rollouts],
+                name=title,
+                axis_y=axis_y,
+            )
+        )
+    return rrb.Blueprint(
+        rrb.Horizontal(spatial, rrb.Vertical(*plots), column_shares=[1.0, 1.0]),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="expanded", timeline=TIME_TIMELINE),
+        auto_views=False,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Helpers
+# ---------------------------------------------------------------------------------------------
+
+
+def _as_points(points: np.ndarray, name: str) -> np.ndarray:
+    """``points`` as a float64 ``(M, 2)`` array, or a ``ValueError`` naming ``name``."""
+    array = np.asarray(points, dtype=np.float64)
+    if array.ndim != 2 or array.shape[1] != 2:
+        raise ValueError(f"{name} must be (M, 2), got shape {array.shape}")
+    return array
+
+
+def _named_color(name: str) -> np.ndarray:
+    """A palette colour ``(3,)`` picked deterministically by ``name``."""
+    return PALETTE[zlib.crc32(name.encode()) % len(PALETTE)]
+
+
+def _property_value(value: object) -> object:
+    """A config value in a form ``rr.AnyValues`` stores (see :func:`open_recording`)."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool | int | float | str | np.generic):
+        return value
+    if isinstance(value, list | tuple) and value:
+        array = np.asarray(value)
+        if array.ndim == 1 and array.dtype.kind in "biuf":
+            return array
+    return str(value)

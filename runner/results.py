@@ -1,0 +1,54 @@
+"""Load results for analysis: ``runner.results.load(path)`` gives one DataFrame.
+
+``path`` may be a job directory (its ``summary.parquet``), a sweep directory (the sweep
+table, rebuilt from the job directories if it is missing) or a parquet file. ``table``
+picks another table: ``"grid"`` or ``"timeseries"`` concatenates that table of every job
+of a sweep, with ``job_dir`` and the job's config columns so it can be grouped.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+import pandas as pd
+
+from runner.sweep import collect, job_directories
+from runner.tables import GRID, SUMMARY, TIMESERIES
+
+Table = Literal["summary", "grid", "timeseries"]
+_FILES = {"summary": SUMMARY, "grid": GRID, "timeseries": TIMESERIES}
+
+
+def _is_sweep(path: Path) -> bool:
+    return any(path.iterdir()) and bool(job_directories(path)) and not (path / ".hydra").is_dir()
+
+
+def load(path: str | Path, table: Table = "summary") -> pd.DataFrame:
+    """One DataFrame for a job directory, a sweep directory or a parquet file."""
+    path = Path(path)
+    if path.is_file():
+        return pd.read_parquet(path)
+    if not path.is_dir():
+        raise FileNotFoundError(f"{path}: no such job or sweep directory")
+    if table not in _FILES:
+        raise ValueError(f"table: {table!r} is not one of {sorted(_FILES)}")
+    if not _is_sweep(path):
+        return pd.read_parquet(path / _FILES[table])
+    if table == "summary":
+        sweep_table = path / SUMMARY
+        return pd.read_parquet(sweep_table) if sweep_table.exists() else collect(path)
+    frames = []
+    for job_dir in job_directories(path):
+        data = job_dir / _FILES[table]
+        if not data.exists():
+            continue
+        frame = pd.read_parquet(data)
+        summary = pd.read_parquet(job_dir / SUMMARY)
+        config = summary.iloc[0]
+        frame.insert(0, "job_dir", job_dir.name)
+        for column in summary.columns:
+            if "." in column or column in ("job", "overrides"):
+                frame[column] = config[column]
+        frames.append(frame)
+    return pd.concat(frames, ignore_index=True)

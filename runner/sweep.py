@@ -1,0 +1,98 @@
+"""One table for a whole sweep, assembled from the job directories on disk.
+
+Every job writes its own ``summary.parquet`` (or ``failure.json`` when it failed), so the
+sweep table can be rebuilt by anyone who can read the sweep directory — no step assumes
+that one process saw every job. :class:`SweepTableCallback` builds it when Hydra's sweep
+ends; jobs never raise into Hydra (they record their failure instead), so
+``on_multirun_end`` always runs.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig
+
+from runner.tables import FAILURE, SUMMARY, write_parquet
+
+log = logging.getLogger(__name__)
+
+#: Sweep directories finished in this process (read by ``runner.app.main`` for its exit code).
+FINISHED_SWEEPS: list[Path] = []
+
+#: Row statuses that mean the job produced no result ("ok", "singular" and "diverged" are
+#: outcomes of a job that ran).
+FAILED_STATUSES = ("failed", "missing")
+
+
+def job_directories(sweep_dir: Path) -> list[Path]:
+    """Job directories of a sweep (those with Hydra's ``.hydra`` or a result), by job number."""
+    found = [
+        path
+        for path in sweep_dir.iterdir()
+        if path.is_dir()
+        and ((path / ".hydra").is_dir() or (path / SUMMARY).exists() or (path / FAILURE).exists())
+    ]
+    return sorted(
+        found, key=lambda p: (not p.name.isdigit(), int(p.name) if p.name.isdigit() else 0, p.name)
+    )
+
+
+def failure_row(record: dict[str, Any]) -> dict[str, Any]:
+    """A sweep-table row for a failed job: its config columns, ``status`` and ``error``."""
+    row = {"job": record.get("job"), "status": "failed", "error": record.get("error", "")}
+    row["overrides"] = record.get("overrides", "")
+    row.update(record.get("config", {}))
+    return row
+
+
+def collect(sweep_dir: Path) -> pd.DataFrame:
+    """Every job's summary rows (failed jobs as one failed row each), in job order."""
+    frames = []
+    for job_dir in job_directories(sweep_dir):
+        summary = job_dir / SUMMARY
+        failure = job_dir / FAILURE
+        if summary.exists():
+            frame = pd.read_parquet(summary)
+        elif failure.exists():
+            frame = pd.DataFrame([failure_row(json.loads(failure.read_text()))])
+        else:
+            # Started but neither finished nor recorded a failure: killed, or still running.
+            frame = pd.DataFrame(
+                [{"job": _job_number(job_dir), "status": "missing", "error": "no result on disk"}]
+            )
+        frame.insert(0, "job_dir", job_dir.name)
+        frames.append(frame)
+    if not frames:
+        return pd.DataFrame(columns=["job_dir", "job", "status", "error"])
+    return pd.concat(frames, ignore_index=True)
+
+
+def _job_number(job_dir: Path) -> int | None:
+    return int(job_dir.name) if job_dir.name.isdigit() else None
+
+
+def write_sweep_table(sweep_dir: Path) -> pd.DataFrame:
+    """Collect the sweep and write ``summary.parquet`` in the sweep directory."""
+    table = collect(sweep_dir)
+    write_parquet(table, sweep_dir / SUMMARY)
+    return table
+
+
+class SweepTableCallback(Callback):
+    """Writes the sweep table at the end of a multirun."""
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        sweep_dir = Path(config.hydra.sweep.dir)
+        if not sweep_dir.is_dir():
+            return
+        table = write_sweep_table(sweep_dir)
+        FINISHED_SWEEPS.append(sweep_dir)
+        failed = int(table.loc[table["status"].isin(FAILED_STATUSES), "job_dir"].nunique())
+        jobs = table["job_dir"].nunique()
+        log.info("sweep table: %s (%d jobs, %d failed)", sweep_dir / SUMMARY, jobs, failed)

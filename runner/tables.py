@@ -1,0 +1,69 @@
+"""Tidy tables: config columns, atomic parquet writes, failure records."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf
+
+SUMMARY = "summary.parquet"
+GRID = "grid.parquet"
+TIMESERIES = "timeseries.parquet"
+RECORDING = "run.rrd"
+FAILURE = "failure.json"
+
+
+def flatten_config(cfg: DictConfig) -> dict[str, Any]:
+    """The resolved config as ``{"arm.name": "rr", "controller.gain": 5.0, ...}``.
+
+    Lists become JSON strings (``"[3.0, 2.0]"``) so that every column is a scalar that
+    pandas can group by; Hydra's own node is left out.
+    """
+    container = OmegaConf.to_container(cfg, resolve=True, enum_to_str=True)
+    assert isinstance(container, dict)
+    flat: dict[str, Any] = {}
+
+    def visit(prefix: str, node: dict[str, Any]) -> None:
+        for key, value in node.items():
+            if isinstance(value, dict):
+                visit(f"{prefix}{key}.", value)
+            else:
+                flat[f"{prefix}{key}"] = json.dumps(value) if isinstance(value, list) else value
+
+    visit("", {key: value for key, value in container.items() if key != "hydra"})
+    return flat
+
+
+def write_parquet(frame: pd.DataFrame, path: Path) -> None:
+    """Write ``frame`` to ``path`` atomically: a temporary file in the same folder, renamed.
+
+    A job killed mid-write leaves at most a ``.tmp`` file, never a truncated parquet file
+    under the final name.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile(
+        dir=path.parent, prefix=f".{path.name}.", suffix=".tmp", delete=False
+    ) as handle:
+        temporary = Path(handle.name)
+    try:
+        frame.to_parquet(temporary, index=False)
+        # NamedTemporaryFile creates the file 0600; give it the mode a plain open() would.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
+
+
+def write_failure(output_dir: Path, record: dict[str, Any]) -> None:
+    """Record why a job failed (read back into the sweep table as a failed row)."""
+    output_dir.mkdir(parents=True, exist_ok=True)
+    temporary = output_dir / f".{FAILURE}.tmp"
+    temporary.write_text(json.dumps(record, default=str, indent=1))
+    os.replace(temporary, output_dir / FAILURE)

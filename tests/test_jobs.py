@@ -1,0 +1,234 @@
+"""Workspace and tracking jobs run in-process on small sizes; their files are read back."""
+
+import json
+import shutil
+import subprocess
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from hydra import compose, initialize_config_dir
+from rerun.chunk import RrdReader
+
+from manip.arm import rr_arm
+from manip.metrics import isotropy_index
+from runner import results
+from runner.jobs import JobContext, run_job
+from runner.schema import register_schemas
+
+CONF = Path(__file__).resolve().parent.parent / "conf"
+register_schemas()
+
+
+def compose_config(*overrides: str):
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return compose("config", overrides=list(overrides))
+
+
+def run(tmp_path: Path, *overrides: str) -> tuple[pd.DataFrame, Path]:
+    cfg = compose_config(*overrides)
+    out = tmp_path / "job"
+    summary = run_job(cfg, JobContext(out, list(overrides), job_number=3))
+    return summary, out
+
+
+def temporal_rows(path: Path) -> tuple[Counter, set[str]]:
+    """Rows per entity of the temporal chunks, and every entity path of the recording."""
+    rows: Counter = Counter()
+    entities: set[str] = set()
+    for chunk in RrdReader(path).stream():
+        entities.add(str(chunk.entity_path))
+        if not chunk.is_static:
+            rows[str(chunk.entity_path)] += chunk.num_rows
+    return rows, entities
+
+
+def rerun_verify(path: Path) -> None:
+    rerun = shutil.which("rerun")
+    assert rerun, "the rerun CLI comes with rerun-sdk"
+    subprocess.run([rerun, "rrd", "verify", str(path)], check=True, capture_output=True)
+
+
+def test_workspace_job_writes_summary_grid_and_recording(tmp_path):
+    summary, out = run(tmp_path, "grid.resolution=41", "metric=isotropy")
+    assert {p.name for p in out.iterdir()} >= {"summary.parquet", "grid.parquet", "run.rrd"}
+
+    table = pd.read_parquet(out / "summary.parquet")
+    assert len(table) == 1
+    row = table.iloc[0]
+    for column in [
+        "arm",
+        "metric",
+        "min",
+        "max",
+        "mean",
+        "argmin_x",
+        "argmin_y",
+        "argmax_x",
+        "argmax_y",
+        "argmin_q1",
+        "argmin_q2",
+        "argmax_q1",
+        "argmax_q2",
+        "arm.name",
+        "controller.gain",
+        "grid.resolution",
+        "job",
+        "wall_time_s",
+        "status",
+    ]:
+        assert column in table.columns, column
+    assert row["arm"] == "rr" and row["metric"] == "isotropy" and row["status"] == "ok"
+    assert row["job"] == 3 and row["grid.resolution"] == 41 and row["wall_time_s"] > 0
+    assert row["arm.lengths"] == "[3.0, 2.0]"
+    # The joint coordinates of the maximum reproduce its value and its task coordinates.
+    arm = rr_arm()
+    q_max = np.array([row["argmax_q1"], row["argmax_q2"]])
+    assert isotropy_index(arm.jacobian(q_max)) == pytest.approx(row["max"], abs=1e-12)
+    np.testing.assert_allclose(
+        arm.forward_kinematics(q_max), [row["argmax_x"], row["argmax_y"]], atol=1e-9
+    )
+    assert 0.9 < row["max"] <= 0.92013 and row["min"] == pytest.approx(0.0, abs=0.05)
+
+    grid = pd.read_parquet(out / "grid.parquet")
+    assert list(grid.columns) == ["x", "y", "q1", "q2", "isotropy"]
+    assert all(grid[c].dtype == np.float64 for c in grid.columns)
+    radius = np.hypot(grid["x"], grid["y"])
+    assert radius.min() >= 1.0 - 1e-9 and radius.max() <= 5.0 + 1e-9
+    assert grid["isotropy"].max() == row["max"] and not grid.isna().any().any()
+
+    recording = RrdReader(out / "run.rrd")
+    assert len(recording.recordings()) == 1 and len(recording.blueprints()) == 1
+    _, entities = temporal_rows(out / "run.rrd")
+    for entity in [
+        "/workspace/world/heatmap",
+        "/workspace/world/boundary",
+        "/workspace/world/ellipses",
+        "/workspace/world/ellipses/axes",
+        "/workspace/world/arm/min",
+        "/workspace/world/arm/max",
+        "/__properties/config",
+    ]:
+        assert entity in entities, entity
+    rerun_verify(out / "run.rrd")
+
+
+def test_workspace_job_of_a_redundant_arm_uses_the_joint_grid(tmp_path):
+    summary, out = run(
+        tmp_path, "arm=rrr", "metric=yoshikawa", "grid.resolution=31", "grid.joint_resolution=12"
+    )
+    row = summary.iloc[0]
+    assert row["samples"] == "joint_grid" and row["points"] == 12**3
+    assert {"argmax_q3", "argmin_q3"} <= set(summary.columns)
+    grid = pd.read_parquet(out / "grid.parquet")
+    assert list(grid.columns) == ["x", "y", "q1", "q2", "q3", "yoshikawa"]
+    assert len(grid) == 12**3
+
+
+def test_tracking_job_writes_per_rollout_summary_and_timeseries(tmp_path):
+    summary, out = run(
+        tmp_path,
+        "task=tracking",
+        "arm=rrr",
+        "controller=nullspace",
+        "sim.duration=2",
+        "sim.dt=0.01",
+        "sim.rollouts=3",
+    )
+    table = pd.read_parquet(out / "summary.parquet")
+    assert len(table) == 3 and list(table["rollout"]) == [0, 1, 2]
+    for column in [
+        "rollout",
+        "error_initial",
+        "error_final",
+        "error_max",
+        "error_rms",
+        "qdot_max",
+        "sigma_min",
+        "singular_steps",
+        "status",
+        "controller.name",
+        "job",
+        "wall_time_s",
+        "q1_initial",
+        "q3_initial",
+    ]:
+        assert column in table.columns, column
+    assert (table["controller.name"] == "nullspace").all()
+    assert (table["error_final"] < table["error_initial"]).all()
+    assert table["status"].isin(["ok", "singular", "diverged"]).all()
+
+    series = pd.read_parquet(out / "timeseries.parquet")
+    steps = 201
+    assert len(series) == 3 * steps
+    for column in [
+        "rollout",
+        "t",
+        "q1",
+        "q2",
+        "q3",
+        "x",
+        "y",
+        "x_d",
+        "y_d",
+        "error",
+        "sigma_min",
+        "singular",
+        "isotropy",
+    ]:
+        assert column in series.columns, column
+    assert series["singular"].dtype == bool and series["rollout"].dtype == np.int32
+    first = series[series["rollout"] == 0]
+    assert first["error"].iloc[0] == pytest.approx(table["error_initial"].iloc[0])
+    assert first["error"].iloc[-1] == pytest.approx(table["error_final"].iloc[0])
+    np.testing.assert_allclose(
+        np.hypot(first["x_d"] - first["x"], first["y_d"] - first["y"]), first["error"]
+    )
+    assert np.isfinite(series.select_dtypes("number").to_numpy()).all()
+
+    rows, entities = temporal_rows(out / "run.rrd")
+    for r in range(3):
+        for kind in ["error", "q", "qdot", "metric", "singular"]:
+            assert rows[f"/tracking/{kind}/rollout_{r}"] == steps, (kind, r)
+        assert rows[f"/tracking/world/arm/rollout_{r}"] == steps
+        assert f"/tracking/world/path/rollout_{r}" in entities
+    assert "/tracking/world/path/desired" in entities
+    rerun_verify(out / "run.rrd")
+
+
+def test_recording_keeps_a_bounded_subset_of_rollouts(tmp_path):
+    summary, out = run(
+        tmp_path,
+        "task=tracking",
+        "arm=rr",
+        "controller=task_space",
+        "sim.duration=0.5",
+        "sim.rollouts=12",
+        "recording.max_rollouts=4",
+    )
+    rows, _ = temporal_rows(out / "run.rrd")
+    animated = sorted(e for e in rows if e.startswith("/tracking/world/arm/"))
+    assert len(animated) == 4
+    final = summary["error_final"]
+    for r in (int(final.idxmin()), int(final.idxmax())):
+        assert f"/tracking/world/arm/rollout_{r}" in animated
+    assert len(pd.read_parquet(out / "timeseries.parquet")["rollout"].unique()) == 12
+
+
+def test_bad_value_leaves_no_output(tmp_path):
+    from runner.build import ConfigError
+
+    with pytest.raises(ConfigError):
+        run(tmp_path, "task=tracking", "sim.dt=-1")
+    assert not (tmp_path / "job").exists()
+
+
+def test_loader_reads_a_job_directory(tmp_path):
+    summary, out = run(tmp_path, "grid.resolution=21")
+    loaded = results.load(out)
+    pd.testing.assert_frame_equal(loaded, pd.read_parquet(out / "summary.parquet"))
+    grid = results.load(out, table="grid")
+    assert "isotropy" in grid.columns
+    assert json.loads(loaded["arm.lengths"].iloc[0]) == [3.0, 2.0]
