@@ -52,7 +52,7 @@ def rerun_verify(path: Path) -> None:
 
 
 def test_workspace_job_writes_summary_grid_and_recording(tmp_path):
-    summary, out = run(tmp_path, "grid.resolution=41", "metric=isotropy")
+    _, out = run(tmp_path, "grid.resolution=41", "metric=isotropy")
     assert {p.name for p in out.iterdir()} >= {"summary.parquet", "grid.parquet", "run.rrd"}
 
     table = pd.read_parquet(out / "summary.parquet")
@@ -128,7 +128,7 @@ def test_workspace_job_of_a_redundant_arm_uses_the_joint_grid(tmp_path):
 
 
 def test_tracking_job_writes_per_rollout_summary_and_timeseries(tmp_path):
-    summary, out = run(
+    _, out = run(
         tmp_path,
         "task=tracking",
         "arm=rrr",
@@ -226,7 +226,7 @@ def test_bad_value_leaves_no_output(tmp_path):
 
 
 def test_loader_reads_a_job_directory(tmp_path):
-    summary, out = run(tmp_path, "grid.resolution=21")
+    _, out = run(tmp_path, "grid.resolution=21")
     loaded = results.load(out)
     pd.testing.assert_frame_equal(loaded, pd.read_parquet(out / "summary.parquet"))
     grid = results.load(out, table="grid")
