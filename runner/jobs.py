@@ -29,7 +29,15 @@ from manip.workspace import (
 )
 from runner import recording
 from runner.build import Job, build_job, plain
-from runner.tables import GRID, RECORDING, SUMMARY, TIMESERIES, flatten_config, write_parquet
+from runner.tables import (
+    GRID,
+    RECORDING,
+    SUMMARY,
+    TIMESERIES,
+    atomic_output,
+    flatten_config,
+    write_parquet,
+)
 
 APPLICATION_ID = "manip"
 
@@ -64,7 +72,8 @@ def run_job(cfg: DictConfig, context: JobContext) -> pd.DataFrame:
         summary, table, blueprint = _tracking(cfg, job, rec)
         table_name = TIMESERIES
     write_parquet(table, context.output_dir / table_name)
-    recording.save_recording(rec, context.output_dir / RECORDING, blueprint)
+    with atomic_output(context.output_dir / RECORDING) as temporary:
+        recording.save_recording(rec, temporary, blueprint)
     summary.insert(0, "job", context.job_number)
     summary["overrides"] = context.name
     summary["wall_time_s"] = time.perf_counter() - started

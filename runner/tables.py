@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -39,26 +41,32 @@ def flatten_config(cfg: DictConfig) -> dict[str, Any]:
     return flat
 
 
-def write_parquet(frame: pd.DataFrame, path: Path) -> None:
-    """Write ``frame`` to ``path`` atomically: a temporary file in the same folder, renamed.
+@contextmanager
+def atomic_output(path: Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; on success rename it to ``path``.
 
-    A job killed mid-write leaves at most a ``.tmp`` file, never a truncated parquet file
-    under the final name.
+    A job killed mid-write leaves at most a hidden ``.tmp`` file, never a truncated file
+    under the final name; on an exception the temporary file is removed.
     """
     path.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile(
-        dir=path.parent, prefix=f".{path.name}.", suffix=".tmp", delete=False
-    ) as handle:
-        temporary = Path(handle.name)
+    handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(handle)
+    temporary = Path(name)
     try:
-        frame.to_parquet(temporary, index=False)
-        # NamedTemporaryFile creates the file 0600; give it the mode a plain open() would.
+        yield temporary
+        # mkstemp creates the file 0600; give it the mode a plain open() would.
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(temporary, 0o666 & ~umask)
         os.replace(temporary, path)
     finally:
         temporary.unlink(missing_ok=True)
+
+
+def write_parquet(frame: pd.DataFrame, path: Path) -> None:
+    """Write ``frame`` to ``path`` atomically (see :func:`atomic_output`)."""
+    with atomic_output(path) as temporary:
+        frame.to_parquet(temporary, index=False)
 
 
 def write_failure(output_dir: Path, record: dict[str, Any]) -> None:
