@@ -21,5 +21,7 @@ hydra:
   job:
     chdir: false
   callbacks:
+    output_directory_check:
+      _target_: runner.callbacks.OutputDirectoryCheck
     sweep_table:
       _target_: runner.sweep.SweepTableCallback

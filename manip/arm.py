@@ -267,9 +267,16 @@ class Arm:
         px, py = x[..., 0], x[..., 1]
         a1, a2 = self.lengths
         sign = -1.0 if elbow == "up" else 1.0
-        if self.joints == "RR":
-            if a1 == 0.0 or a2 == 0.0:
-                raise InvalidArmError("arm.lengths: closed-form RR IK needs both links > 0")
+        if self.joints == "RR" and (a1 == 0.0 or a2 == 0.0):
+            # A zero-length link leaves one link of length a1 + a2: only the circle of that
+            # radius is reachable, and the joint of the zero link is free (taken as 0).
+            radius = np.hypot(px, py)
+            reachable = np.abs(radius - (a1 + a2)) <= tolerance * max(a1 + a2, 1.0)
+            bearing = np.arctan2(py, px)
+            zero = np.zeros_like(bearing)
+            pair = [bearing, zero] if a2 == 0.0 else [zero, bearing]
+            q_relative = np.stack([wrap_angle(pair[0]), wrap_angle(pair[1])], axis=-1)
+        elif self.joints == "RR":
             r_sq = px * px + py * py
             cos_q2 = (r_sq - a1 * a1 - a2 * a2) / (2.0 * a1 * a2)
             reachable = np.abs(cos_q2) <= 1.0 + tolerance
@@ -285,9 +292,11 @@ class Arm:
                 q1, d = bearing + np.pi, -radius - a1 - a2
             q_relative = np.stack([wrap_angle(q1), d], axis=-1)
             reachable = np.ones(px.shape, dtype=bool)
+        elif self.joints == "PR" and a2 == 0.0:
+            # No last link: the slider's line y = 0 is the workspace; the free joint is 0.
+            reachable = np.abs(py) <= tolerance * max(self.reach, 1.0)
+            q_relative = np.stack([px - a1, np.zeros_like(px)], axis=-1)
         elif self.joints == "PR":
-            if a2 == 0.0:
-                raise InvalidArmError("arm.lengths: closed-form PR IK needs the last link > 0")
             sin_phi = py / a2
             reachable = np.abs(sin_phi) <= 1.0 + tolerance
             phi = np.arcsin(np.clip(sin_phi, -1.0, 1.0))

@@ -21,6 +21,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from manip.errors import ManipError
+from runner.callbacks import EXIT_BAD_INPUT
 from runner.jobs import JobContext, run_job
 from runner.schema import register_schemas
 from runner.sweep import FAILED_STATUSES, FINISHED_SWEEPS
@@ -28,7 +29,6 @@ from runner.tables import SUMMARY, flatten_config, write_failure
 
 log = logging.getLogger("manip-run")
 CONFIG_DIR = str(Path(__file__).resolve().parent.parent / "conf")
-EXIT_BAD_INPUT = 2
 EXIT_FAILED_JOBS = 1
 
 register_schemas()
@@ -73,7 +73,7 @@ def hydra_task(cfg: DictConfig) -> None:
             "job %d (%s) crashed:\n%s", context.job_number, context.name, traceback.format_exc()
         )
         return
-    log.info("%s: wrote %s", context.name, context.output_dir)
+    log.info("%s: results in %s", context.name, context.output_dir)
     _print_job_summary(summary)
 
 

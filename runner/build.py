@@ -8,6 +8,8 @@ with the key and says what is allowed, e.g. ``sim.dt: -0.1 must be > 0``.
 
 from __future__ import annotations
 
+import dataclasses
+import typing
 from dataclasses import dataclass
 from enum import Enum
 from typing import Any
@@ -27,6 +29,7 @@ from manip.controllers import (
 )
 from manip.errors import ManipError
 from manip.trajectories import Ellipse, Figure8, Line, Trajectory, check_in_workspace
+from runner.schema import ManipConfig
 
 
 class ConfigError(ManipError):
@@ -240,8 +243,29 @@ def _check_not_always_singular(arm: Arm, rows: np.ndarray, shown: list) -> None:
     )
 
 
+def check_known_keys(cfg: DictConfig, schema: type = ManipConfig, prefix: str = "") -> None:
+    """Reject keys the schema does not have, including ones added with ``+key=value``.
+
+    Hydra rejects ``arm.foo=1`` on its own but lets ``+arm.foo=1`` through; a typo there
+    would silently run a different experiment than the one asked for.
+    """
+    hints = typing.get_type_hints(schema)
+    allowed = {f.name for f in dataclasses.fields(schema)}
+    for key in cfg:
+        if prefix == "" and key == "hydra":
+            continue
+        _require(
+            key in allowed,
+            f"{prefix}{key}: unknown key; {prefix.rstrip('.') or 'the config'} has "
+            f"{', '.join(sorted(allowed))}",
+        )
+        if dataclasses.is_dataclass(hints[key]) and isinstance(cfg[key], DictConfig):
+            check_known_keys(cfg[key], hints[key], f"{prefix}{key}.")
+
+
 def build_job(cfg: DictConfig) -> Job:
     """Check every value the job will use and build its objects; raises :class:`ConfigError`."""
+    check_known_keys(cfg)
     task = plain(cfg.task.name)
     arm = build_arm(cfg)
     grid = cfg.grid

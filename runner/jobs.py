@@ -7,6 +7,7 @@ They do not depend on Hydra's runtime state, so tests can call them on a config 
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +31,7 @@ from manip.workspace import (
 from runner import recording
 from runner.build import Job, build_job, plain
 from runner.tables import (
+    FAILURE,
     GRID,
     RECORDING,
     SUMMARY,
@@ -40,6 +42,7 @@ from runner.tables import (
 )
 
 APPLICATION_ID = "manip"
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -62,8 +65,12 @@ def run_job(cfg: DictConfig, context: JobContext) -> pd.DataFrame:
     """
     started = time.perf_counter()
     job = build_job(cfg)
-    context.output_dir.mkdir(parents=True, exist_ok=True)
     config_columns = flatten_config(cfg)
+    previous = finished_summary(context.output_dir, config_columns)
+    if previous is not None:
+        log.info("%s: already finished in %s, skipped", context.name, context.output_dir)
+        return previous
+    context.output_dir.mkdir(parents=True, exist_ok=True)
     rec = recording.open_recording(APPLICATION_ID, context.name, config_columns)
     if job.task == "workspace":
         summary, table, blueprint = _workspace(cfg, job, rec)
@@ -81,7 +88,32 @@ def run_job(cfg: DictConfig, context: JobContext) -> pd.DataFrame:
         summary[key] = value
     # The summary goes last: its presence means the job's other files are complete.
     write_parquet(summary, context.output_dir / SUMMARY)
+    (context.output_dir / FAILURE).unlink(missing_ok=True)
     return summary
+
+
+def finished_summary(output_dir: Path, config_columns: dict) -> pd.DataFrame | None:
+    """The summary a job with the same resolved config already left in ``output_dir``, if any.
+
+    This is what lets an interrupted sweep resume: rerun into the same sweep directory and the
+    jobs that finished are not computed again. Any difference in config reruns the job.
+    """
+    path = output_dir / SUMMARY
+    if not path.exists():
+        return None
+    summary = pd.read_parquet(path)
+    if len(summary) == 0 or set(config_columns) - set(summary.columns):
+        return None
+    stored = summary.iloc[0]
+    if all(_same_value(stored[key], value) for key, value in config_columns.items()):
+        return summary
+    return None
+
+
+def _same_value(stored: object, value: object) -> bool:
+    """Equality of a config value and its parquet round trip (null may come back as NaN)."""
+    missing = [v is None or (isinstance(v, float) and np.isnan(v)) for v in (stored, value)]
+    return all(missing) if any(missing) else bool(stored == value)
 
 
 # ---------------------------------------------------------------------- workspace

@@ -138,7 +138,7 @@ NO_DATA_COLOR = np.array([40, 40, 40], dtype=np.uint8)
 # 2D draw order: higher is drawn on top.
 _DRAW_HEATMAP = -10.0
 _DRAW_NO_DATA = -9.0
-_NO_DATA_OPACITY = 0.99
+_NO_DATA_OPACITY = 0.999
 _DRAW_BOUNDARY = 20.0
 _DRAW_ELLIPSES = 25.0
 _DRAW_PATHS = 28.0
@@ -482,7 +482,6 @@ def log_paths(
             [desired],
             colors=DESIRED_PATH_COLOR,
             radii=_ARM_LINE_RADIUS,
-            labels=["desired"],
             draw_order=_DRAW_PATHS - 1.0,
         ),
         static=True,
@@ -654,6 +653,8 @@ def tracking_blueprint(rollouts: Sequence[int]) -> rrb.Blueprint:
             *(f"+ {arm_animation_entity(r)}" for r in rollouts),
         ],
         name="end-effector paths",
+        # Dark whatever the viewer's theme, as in the workspace view (light grey desired path).
+        background=rrb.Background(kind="SolidColor", color=NO_DATA_COLOR),
     )
     plots = []
     for kind, title in TRACKING_SERIES.items():  # five plots

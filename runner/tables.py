@@ -70,8 +70,13 @@ def write_parquet(frame: pd.DataFrame, path: Path) -> None:
 
 
 def write_failure(output_dir: Path, record: dict[str, Any]) -> None:
-    """Record why a job failed (read back into the sweep table as a failed row)."""
+    """Record why a job failed (read back into the sweep table as a failed row).
+
+    A summary left by an earlier run of this job directory is removed: it would otherwise
+    stand for this attempt in the sweep table.
+    """
     output_dir.mkdir(parents=True, exist_ok=True)
+    (output_dir / SUMMARY).unlink(missing_ok=True)
     temporary = output_dir / f".{FAILURE}.tmp"
     temporary.write_text(json.dumps(record, default=str, indent=1))
     os.replace(temporary, output_dir / FAILURE)
