@@ -20,11 +20,13 @@ Rerun's 2D views are y-down. Each spatial view has its origin at a root entity
 (``workspace`` or ``tracking``) whose only child ``<root>/world`` carries a static
 ``Transform3D(scale=[1, -1, 1])``; everything spatial is logged under that child in world
 coordinates (x right, y up). A transform on a view's origin entity itself would be ignored.
+Both spatial views have a solid dark background (:data:`NO_DATA_COLOR`), whatever the theme.
 
 Workspace job (all static)::
 
     workspace/world                      Transform3D: y flip
     workspace/world/heatmap              Transform3D (translation + scale) + DepthImage + AnyValues
+    workspace/world/heatmap/no_data      Image (RGBA) covering the non-finite cells, if any
     workspace/world/boundary             LineStrips2D, one closed strip per boundary component
     workspace/world/ellipses             LineStrips2D, all N ellipse outlines in one batch
     workspace/world/ellipses/axes        Arrows2D, 2 N principal semi-axes from the centres
@@ -46,6 +48,7 @@ data goes through ``send_columns`` with whole arrays, never a Python loop over t
 
 from __future__ import annotations
 
+import json
 import pathlib
 import uuid
 import weakref
@@ -132,7 +135,7 @@ MAJOR_AXIS_COLOR = np.array([255, 127, 14], dtype=np.uint8)
 MINOR_AXIS_COLOR = np.array([23, 190, 207], dtype=np.uint8)
 DESIRED_PATH_COLOR = np.array([200, 200, 200], dtype=np.uint8)
 MARKER_COLOR = np.array([255, 255, 255], dtype=np.uint8)
-#: Colour of heat-map cells without data, also the workspace view's background.
+#: Colour of heat-map cells without data, also the background of both spatial views.
 NO_DATA_COLOR = np.array([40, 40, 40], dtype=np.uint8)
 
 # 2D draw order: higher is drawn on top.
@@ -169,8 +172,7 @@ def open_recording(
     ``properties`` is a flat mapping of dotted config keys to scalars or strings, e.g.
     ``{"arm.name": "rr", "controller.gain": 5.0}``; it is sent as one recording property
     ``config`` (an ``AnyValues`` with one component per key, read back under
-    ``/__properties/config``). ``None`` becomes the string ``"null"``, a homogeneous list of
-    numbers or bools a batch of values, anything else its ``str()``.
+    ``/__properties/config``). Every value is stored as text (see :func:`_property_value`).
 
     The stream buffers in memory until :func:`save_recording`.
     """
@@ -694,14 +696,21 @@ def _named_color(name: str) -> np.ndarray:
     return PALETTE[zlib.crc32(name.encode()) % len(PALETTE)]
 
 
-def _property_value(value: object) -> object:
-    """A config value in a form ``rr.AnyValues`` stores (see :func:`open_recording`)."""
-    if value is None:
-        return "null"
-    if isinstance(value, bool | int | float | str | np.generic):
+def _property_value(value: object) -> str:
+    """A config value as the text stored in the recording's properties.
+
+    Text, because ``rr.AnyValues`` fixes a component's type process-wide on first use: a sweep
+    run in one process whose jobs give a key different types (``null`` in one job, a number or
+    a list in the next) would otherwise lose that key with a warning. Strings stay as they are,
+    everything else is JSON (``null``, ``5.0``, ``true``, ``[1.0, 0.8]``).
+    """
+    if isinstance(value, str):
         return value
-    if isinstance(value, list | tuple) and value:
-        array = np.asarray(value)
-        if array.ndim == 1 and array.dtype.kind in "biuf":
-            return array
-    return str(value)
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    try:
+        return json.dumps(value)
+    except TypeError:
+        return str(value)

@@ -1,0 +1,441 @@
+"""Tests of runner.recording: build small recordings, read the .rrd files back."""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pyarrow as pa
+import pytest
+import rerun as rr
+import rerun.blueprint as rrb
+from rerun.chunk import RrdReader
+
+from runner import recording
+
+# e.g. "RRD file has no footer/manifest": the file was not finalised.
+pytestmark = pytest.mark.filterwarnings("error::rerun.error_utils.RerunWarning")
+
+# Recordings kept alive until the end of the session: their files must be complete because
+# save_recording finalised them, not because garbage collection did.
+_OPEN_RECORDINGS: list[rr.RecordingStream] = []
+
+PROPERTIES: dict[str, object] = {
+    "arm.name": "rrr",
+    "arm.links": [1.0, 0.8, 0.5],
+    "controller.gain": 5.0,
+    "controller.damped": True,
+    "grid.n": 40,
+    "seed": None,
+}
+
+
+def _rerun_cli() -> str:
+    """The ``rerun`` executable of the interpreter's environment."""
+    exe = pathlib.Path(sys.executable).parent / "rerun"
+    if exe.exists():
+        return str(exe)
+    found = shutil.which("rerun")
+    if found is None:
+        pytest.skip("rerun CLI not found")
+    return found
+
+
+def _verify(path: pathlib.Path) -> None:
+    """``rerun rrd verify`` accepts the file."""
+    env = {**os.environ, "RERUN_ANALYTICS": "0"}
+    result = subprocess.run(
+        [_rerun_cli(), "rrd", "verify", str(path)],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=False,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stderr
+
+
+def _save(rec: rr.RecordingStream, path: pathlib.Path, blueprint: rrb.Blueprint) -> None:
+    """``save_recording``, keeping ``rec`` referenced so only the call can complete the file."""
+    recording.save_recording(rec, path, blueprint)
+    _OPEN_RECORDINGS.append(rec)
+
+
+def _chunks(path: pathlib.Path) -> dict[str, list]:
+    """Chunks of the file's (only) recording, by entity path."""
+    # ``store()`` needs the footer (manifest) that is written when the file is finalised.
+    assert RrdReader(path).store().summary()
+    by_entity: dict[str, list] = {}
+    for chunk in RrdReader(path).stream():
+        by_entity.setdefault(chunk.entity_path, []).append(chunk)
+    return by_entity
+
+
+def _column(chunks: list, component: str) -> list:
+    """All values of ``component`` over ``chunks`` (one entry per row that has it)."""
+    values: list = []
+    for chunk in chunks:
+        batch = chunk.to_record_batch()
+        if component in batch.schema.names:
+            values.extend(v for v in batch.column(component).to_pylist() if v is not None)
+    return values
+
+
+def _temporal_rows(chunks: list) -> int:
+    return sum(c.num_rows for c in chunks if not c.is_static)
+
+
+def _check_recording_info(path: pathlib.Path, name: str) -> None:
+    reader = RrdReader(path)
+    assert len(reader.recordings()) == 1
+    assert reader.recordings()[0].application_id == "manip-test"
+    assert len(reader.blueprints()) == 1, "no default blueprint stored"
+    chunks = _chunks(path)
+    assert _column(chunks["/__properties"], "RecordingInfo:name") == [[name]]
+    config = chunks["/__properties/config"]
+    assert _column(config, "arm.name") == [["rrr"]]
+    assert _column(config, "arm.links") == [["[1.0, 0.8, 0.5]"]]
+    assert _column(config, "controller.gain") == [["5.0"]]
+    assert _column(config, "controller.damped") == [["true"]]
+    assert _column(config, "grid.n") == [["40"]]
+    assert _column(config, "seed") == [["null"]]
+
+
+# ---------------------------------------------------------------------------------------------
+# Workspace recording
+# ---------------------------------------------------------------------------------------------
+
+
+def _workspace_data() -> dict[str, np.ndarray]:
+    nx, ny = 30, 20
+    xs = np.linspace(-2.0, 2.0, nx)
+    ys = np.linspace(-1.0, 2.0, ny)
+    x, y = np.meshgrid(xs, ys)  # (ny, nx)
+    radius = np.hypot(x, y)
+    values = np.where((radius > 0.3) & (radius < 1.8), y, np.nan)  # (ny, nx)
+    theta = np.linspace(0.0, 2.0 * np.pi, 64, endpoint=False)
+    circle = np.stack([np.cos(theta), np.sin(theta)], axis=-1)  # (64, 2)
+    centers = np.array([[1.0, 0.5], [-1.0, 1.0], [0.0, -0.7]])  # (N, 2)
+    axes = np.array([[[0.2, 0.1], [-0.05, 0.1]]] * len(centers))  # (N, 2, 2)
+    s = np.linspace(0.0, 2.0 * np.pi, 33)  # (K,)
+    outlines = (
+        centers[:, None, :]
+        + np.cos(s)[None, :, None] * axes[:, None, 0]
+        + np.sin(s)[None, :, None] * axes[:, None, 1]
+    )  # (N, K, 2)
+    return {
+        "values": values,
+        "outer": 1.8 * circle,
+        "inner": 0.3 * circle,
+        "centers": centers,
+        "axes": axes,
+        "outlines": outlines,
+    }
+
+
+@pytest.fixture(scope="module")
+def workspace_rrd(tmp_path_factory: pytest.TempPathFactory) -> pathlib.Path:
+    data = _workspace_data()
+    path = tmp_path_factory.mktemp("workspace") / "nested" / "workspace.rrd"
+    rec = recording.open_recording("manip-test", "workspace test", PROPERTIES)
+    recording.log_heatmap(rec, data["values"], (-2.0, 2.0), (-1.0, 2.0), "height")
+    recording.log_boundary(rec, [data["outer"], data["inner"]])
+    recording.log_ellipses(rec, data["outlines"], data["centers"], data["axes"])
+    recording.log_arm_poses(rec, "min", np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.7]]), "min")
+    recording.log_arm_poses(rec, "max", np.array([[0.0, 0.0], [0.0, 1.0], [0.7, 1.0]]), "max")
+    recording.log_points(rec, "markers/argmax", np.array([[0.0, 1.7]]), ["argmax"])
+    blueprint = recording.workspace_blueprint("height", x_range=(-2.0, 2.0), y_range=(-1.0, 2.0))
+    _save(rec, path, blueprint)
+    return path
+
+
+def test_workspace_recording_info(workspace_rrd: pathlib.Path) -> None:
+    _check_recording_info(workspace_rrd, "workspace test")
+
+
+def test_workspace_entities(workspace_rrd: pathlib.Path) -> None:
+    chunks = _chunks(workspace_rrd)
+    expected = {
+        "/workspace/world",
+        "/workspace/world/heatmap",
+        "/workspace/world/heatmap/no_data",
+        "/workspace/world/boundary",
+        "/workspace/world/ellipses",
+        "/workspace/world/ellipses/axes",
+        "/workspace/world/arm/min",
+        "/workspace/world/arm/max",
+        "/workspace/world/markers/argmax",
+    }
+    assert expected <= set(chunks)
+    for entity in expected:
+        assert all(c.is_static for c in chunks[entity]), entity
+    # The y flip is logged once, however many functions needed it.
+    assert _column(chunks["/workspace/world"], "Transform3D:scale") == [[[1.0, -1.0, 1.0]]]
+
+
+def test_workspace_geometry(workspace_rrd: pathlib.Path) -> None:
+    data = _workspace_data()
+    chunks = _chunks(workspace_rrd)
+    heatmap = chunks["/workspace/world/heatmap"]
+    # Pixel (i, j) centred on (x0 + j dx, y0 + i dy): row 0 at the bottom, y up after the flip.
+    dx, dy = 4.0 / 29, 3.0 / 19
+    [[translation]] = _column(heatmap, "Transform3D:translation")
+    [[scale]] = _column(heatmap, "Transform3D:scale")
+    np.testing.assert_allclose(translation, [-2.0 - dx / 2, -1.0 - dy / 2, 0.0], rtol=1e-6)
+    np.testing.assert_allclose(scale, [dx, dy, 1.0], rtol=1e-6)
+    finite = np.isfinite(data["values"])
+    [[depth_range]] = _column(heatmap, "DepthImage:depth_range")
+    np.testing.assert_allclose(
+        depth_range, [data["values"][finite].min(), data["values"][finite].max()], rtol=1e-6
+    )
+    [[buffer]] = _column(heatmap, "DepthImage:buffer")
+    pixels = np.frombuffer(bytes(buffer), dtype=np.float32).reshape(20, 30)
+    np.testing.assert_array_equal(pixels, data["values"].astype(np.float32))  # NaN == NaN here
+    [[mask]] = _column(chunks["/workspace/world/heatmap/no_data"], "Image:buffer")
+    alpha = np.frombuffer(bytes(mask), dtype=np.uint8).reshape(20, 30, 4)[..., 3]
+    np.testing.assert_array_equal(alpha == 255, ~finite)
+
+    [strips] = _column(chunks["/workspace/world/boundary"], "LineStrips2D:strips")
+    assert [len(s) for s in strips] == [65, 65]  # closed: first point repeated
+    [strips] = _column(chunks["/workspace/world/ellipses"], "LineStrips2D:strips")
+    assert len(strips) == 3 and all(len(s) == 33 for s in strips)
+    axes = chunks["/workspace/world/ellipses/axes"]
+    [vectors] = _column(axes, "Arrows2D:vectors")
+    [origins] = _column(axes, "Arrows2D:origins")
+    np.testing.assert_allclose(vectors, data["axes"].reshape(-1, 2), rtol=1e-6)
+    np.testing.assert_allclose(origins, np.repeat(data["centers"], 2, axis=0), rtol=1e-6)
+    [labels] = _column(chunks["/workspace/world/markers/argmax"], "Points2D:labels")
+    assert labels == ["argmax"]
+
+
+def test_workspace_rrd_verifies(workspace_rrd: pathlib.Path) -> None:
+    _verify(workspace_rrd)
+
+
+def test_heatmap_without_nan_has_no_mask(tmp_path: pathlib.Path) -> None:
+    path = tmp_path / "full.rrd"
+    rec = recording.open_recording("manip-test", "full", {})
+    values = np.arange(12.0).reshape(3, 4)
+    recording.log_heatmap(rec, values, (0.0, 1.0), (0.0, 1.0), "index")
+    _save(rec, path, recording.workspace_blueprint("index"))
+    chunks = _chunks(path)
+    assert "/workspace/world/heatmap" in chunks
+    assert "/workspace/world/heatmap/no_data" not in chunks
+    [[depth_range]] = _column(chunks["/workspace/world/heatmap"], "DepthImage:depth_range")
+    assert depth_range == [0.0, 11.0]
+
+
+# ---------------------------------------------------------------------------------------------
+# Tracking recording
+# ---------------------------------------------------------------------------------------------
+
+T = 500
+N_JOINTS = 3
+ROLLOUTS = 2
+
+
+def _tracking_data() -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(0)
+    t = np.arange(T) * 0.01  # (T,)
+    desired = np.stack([1.5 * np.cos(t), 1.5 * np.sin(t)], axis=-1)  # (T, 2)
+    actual = desired[None] + 0.01 * rng.standard_normal((ROLLOUTS, T, 2))  # (R, T, 2)
+    q = np.stack([t, 0.3 + 0.0 * t, -0.3 + 0.0 * t], axis=-1)  # (T, n)
+    angles = np.cumsum(q, axis=-1)  # (T, n)
+    links = 0.5 * np.stack([np.cos(angles), np.sin(angles)], axis=-1)  # (T, n, 2)
+    joints = np.concatenate([np.zeros((T, 1, 2)), np.cumsum(links, axis=1)], axis=1)
+    return {
+        "t": t,
+        "desired": desired,
+        "actual": actual,
+        "q": q,
+        "joints": joints,  # (T, n + 1, 2)
+        "error": rng.random((T, 3)),
+        "metric": rng.random(T),
+        "singular": (rng.random(T) > 0.9).astype(float),
+    }
+
+
+@pytest.fixture(scope="module")
+def tracking_rrd(tmp_path_factory: pytest.TempPathFactory) -> pathlib.Path:
+    data = _tracking_data()
+    path = tmp_path_factory.mktemp("tracking") / "tracking.rrd"
+    rec = recording.open_recording("manip-test", "tracking test", PROPERTIES)
+    recording.log_paths(rec, data["desired"], data["actual"])
+    for r in range(ROLLOUTS):
+        recording.log_arm_animation(rec, data["t"], data["joints"], r)
+        entity = recording.tracking_series_entity
+        recording.log_time_series(
+            rec, entity("error", r), data["t"], data["error"], ["norm", "x", "y"]
+        )
+        recording.log_time_series(rec, entity("q", r), data["t"], data["q"], ["q1", "q2", "q3"])
+        recording.log_time_series(rec, entity("metric", r), data["t"], data["metric"], ["w"])
+        recording.log_time_series(
+            rec, entity("singular", r), data["t"], data["singular"], ["singular"], style="points"
+        )
+    _save(rec, path, recording.tracking_blueprint(list(range(ROLLOUTS))))
+    return path
+
+
+def test_tracking_recording_info(tracking_rrd: pathlib.Path) -> None:
+    _check_recording_info(tracking_rrd, "tracking test")
+
+
+def test_tracking_entities(tracking_rrd: pathlib.Path) -> None:
+    chunks = _chunks(tracking_rrd)
+    expected = {"/tracking/world", "/tracking/world/path/desired"}
+    for r in range(ROLLOUTS):
+        expected |= {
+            f"/tracking/world/path/rollout_{r}",
+            f"/tracking/world/arm/rollout_{r}",
+            f"/tracking/error/rollout_{r}",
+            f"/tracking/q/rollout_{r}",
+            f"/tracking/metric/rollout_{r}",
+            f"/tracking/singular/rollout_{r}",
+        }
+    assert expected <= set(chunks)
+    assert _column(chunks["/tracking/world"], "Transform3D:scale") == [[[1.0, -1.0, 1.0]]]
+    [strips] = _column(chunks["/tracking/world/path/rollout_1"], "LineStrips2D:strips")
+    np.testing.assert_allclose(strips[0], _tracking_data()["actual"][1])
+
+
+def test_time_series_columns(tracking_rrd: pathlib.Path) -> None:
+    data = _tracking_data()
+    chunks = _chunks(tracking_rrd)
+    error = chunks["/tracking/error/rollout_0"]
+    assert _temporal_rows(error) == T
+    assert all(set(c.timeline_names) == {"time", "step"} for c in error if not c.is_static)
+    scalars = np.array(_column(error, "Scalars:scalars"))  # (T, 3)
+    np.testing.assert_allclose(scalars, data["error"])
+    assert _column(error, "SeriesLines:names") == [["norm", "x", "y"]]
+    assert _temporal_rows(chunks["/tracking/q/rollout_1"]) == T
+    metric = chunks["/tracking/metric/rollout_0"]
+    assert _temporal_rows(metric) == T
+    np.testing.assert_allclose(np.array(_column(metric, "Scalars:scalars"))[:, 0], data["metric"])
+    singular = chunks["/tracking/singular/rollout_0"]
+    assert _temporal_rows(singular) == T
+    assert _column(singular, "SeriesPoints:names") == [["singular"]]
+
+
+def test_time_column_is_exact_nanoseconds(tracking_rrd: pathlib.Path) -> None:
+    chunks = _chunks(tracking_rrd)
+    times: list[pa.Array] = []
+    steps: list[pa.Array] = []
+    for chunk in chunks["/tracking/error/rollout_0"]:
+        if not chunk.is_static:
+            batch = chunk.to_record_batch()
+            times.append(batch.column("time").cast(pa.int64()))
+            steps.append(batch.column("step"))
+    nanos = np.concatenate([t.to_numpy() for t in times])
+    step = np.concatenate([s.to_numpy() for s in steps])
+    np.testing.assert_array_equal(nanos, np.arange(T) * 10_000_000)  # 0.01 s steps, rounded
+    np.testing.assert_array_equal(step, np.arange(T))
+
+
+def test_arm_animation_columns(tracking_rrd: pathlib.Path) -> None:
+    data = _tracking_data()
+    arm = _chunks(tracking_rrd)["/tracking/world/arm/rollout_0"]
+    assert _temporal_rows(arm) == T
+    strips = _column(arm, "LineStrips2D:strips")  # T rows of one strip each
+    assert len(strips) == T and all(len(row) == 1 for row in strips)
+    np.testing.assert_allclose(np.array([row[0] for row in strips]), data["joints"])
+    points = _column(arm, "Points2D:positions")  # T rows of n + 1 points
+    np.testing.assert_allclose(np.array(points), data["joints"])
+    assert _column(arm, "LineStrips2D:colors"), "styling not logged as static"
+    assert all(
+        "LineStrips2D:colors" not in c.to_record_batch().schema.names
+        for c in arm
+        if not c.is_static
+    )
+
+
+def test_paths_take_rollout_numbers(tmp_path: pathlib.Path) -> None:
+    path = tmp_path / "subset.rrd"
+    rec = recording.open_recording("manip-test", "subset", {})
+    desired = np.zeros((4, 2))
+    recording.log_paths(rec, desired, np.ones((2, 4, 2)), rollouts=[3, 7])
+    with pytest.raises(ValueError, match="rollout numbers"):
+        recording.log_paths(rec, desired, np.ones((2, 4, 2)), rollouts=[3])
+    _save(rec, path, recording.tracking_blueprint([3, 7]))
+    paths = {e for e in _chunks(path) if e.startswith("/tracking/world/path/")}
+    assert paths == {f"/tracking/world/path/{n}" for n in ("desired", "rollout_3", "rollout_7")}
+
+
+def test_tracking_rrd_verifies(tracking_rrd: pathlib.Path) -> None:
+    _verify(tracking_rrd)
+
+
+# ---------------------------------------------------------------------------------------------
+# Input validation and blueprints
+# ---------------------------------------------------------------------------------------------
+
+
+def test_bad_shapes_raise() -> None:
+    rec = recording.open_recording("manip-test", "bad", {})
+    t = np.arange(5.0)
+    with pytest.raises(ValueError, match="names"):
+        recording.log_time_series(rec, "tracking/q/rollout_0", t, np.zeros((5, 3)), ["q1"])
+    with pytest.raises(ValueError, match="steps"):
+        recording.log_time_series(rec, "tracking/q/rollout_0", t, np.zeros((4, 1)), ["q1"])
+    with pytest.raises(ValueError, match="joint_positions"):
+        recording.log_arm_animation(rec, t, np.zeros((5, 3)), 0)
+    with pytest.raises(ValueError, match="axes"):
+        recording.log_ellipses(rec, np.zeros((2, 8, 2)), np.zeros((2, 2)), np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="values"):
+        recording.log_heatmap(rec, np.zeros(4), (0.0, 1.0), (0.0, 1.0), "m")
+    with pytest.raises(ValueError, match="unknown tracking series"):
+        recording.tracking_series_entity("torque", 0)
+
+
+def test_workspace_blueprint_in_file(workspace_rrd: pathlib.Path) -> None:
+    views = _blueprint_views(workspace_rrd)
+    assert [(v["class"], v["origin"]) for v in views] == [("2D", "workspace")]
+    assert views[0]["name"] == "height over the workspace"
+
+
+def test_tracking_blueprint_in_file(tracking_rrd: pathlib.Path) -> None:
+    views = {v["origin"]: v for v in _blueprint_views(tracking_rrd)}
+    assert views["tracking"]["class"] == "2D"
+    assert "+ tracking/world/arm/rollout_1" in views["tracking"]["query"]
+    for kind in recording.TRACKING_SERIES:
+        view = views[f"tracking/{kind}"]
+        assert view["class"] == "TimeSeries"
+        assert view["query"] == [f"+ tracking/{kind}/rollout_{r}" for r in range(ROLLOUTS)]
+
+
+def _blueprint_views(path: pathlib.Path) -> list[dict[str, object]]:
+    """The views of the file's default blueprint: class, origin, name and contents query."""
+    reader = RrdReader(path)
+    [blueprint] = reader.blueprints()
+    views: dict[str, dict[str, object]] = {}
+    fields = {
+        "ViewBlueprint:class_identifier": "class",
+        "ViewBlueprint:space_origin": "origin",
+        "ViewBlueprint:display_name": "name",
+        "ViewContents:query": "query",
+    }
+    for chunk in reader.stream(store=blueprint):
+        parts = chunk.entity_path.strip("/").split("/")
+        if parts[0] != "view":
+            continue
+        batch = chunk.to_record_batch()
+        view = views.setdefault(parts[1], {})
+        for component, key in fields.items():
+            if component in batch.schema.names:
+                [value] = batch.column(component).to_pylist()
+                view[key] = value if key == "query" else value[0]
+    return sorted(views.values(), key=lambda v: str(v.get("origin")))
+
+
+def test_properties_survive_a_key_changing_type_between_recordings(tmp_path: pathlib.Path) -> None:
+    # A sweep in one process: trajectory.center is null in one job and a list in the next.
+    for number, center in enumerate([None, [3.0, 0.0], 2]):
+        path = tmp_path / f"job{number}.rrd"
+        rec = recording.open_recording("manip-test", f"job {number}", {"trajectory.center": center})
+        _save(rec, path, recording.workspace_blueprint("isotropy"))
+        config = _chunks(path)["/__properties/config"]
+        assert _column(config, "trajectory.center") == [[json.dumps(center)]]
