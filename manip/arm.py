@@ -267,7 +267,7 @@ class Arm:
         px, py = x[..., 0], x[..., 1]
         a1, a2 = self.lengths
         sign = -1.0 if elbow == "up" else 1.0
-        if self.joints == "RR" and (a1 == 0.0 or a2 == 0.0):
+        if self.joints == "RR" and a1 * a2 == 0.0:  # a zero link (or an underflow)
             # A zero-length link leaves one link of length a1 + a2: only the circle of that
             # radius is reachable, and the joint of the zero link is free (taken as 0).
             radius = np.hypot(px, py)
@@ -279,7 +279,11 @@ class Arm:
         elif self.joints == "RR":
             r_sq = px * px + py * py
             cos_q2 = (r_sq - a1 * a1 - a2 * a2) / (2.0 * a1 * a2)
-            reachable = np.abs(cos_q2) <= 1.0 + tolerance
+            # Reachability on the radius, not on cos q2: for a very short link the division
+            # above magnifies rounding in the numerator far beyond any fixed slack.
+            radius = np.sqrt(r_sq)
+            slack = tolerance * (a1 + a2)
+            reachable = (radius >= abs(a1 - a2) - slack) & (radius <= a1 + a2 + slack)
             q2 = sign * np.arccos(np.clip(cos_q2, -1.0, 1.0))
             q1 = np.arctan2(py, px) - np.arctan2(a2 * np.sin(q2), a1 + a2 * np.cos(q2))
             q_relative = np.stack([wrap_angle(q1), q2], axis=-1)

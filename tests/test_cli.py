@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pandas as pd
@@ -71,31 +72,85 @@ def test_a_failed_job_is_a_row_and_the_others_keep_their_results(tmp_path):
     assert not (sweep / "1" / "summary.parquet").exists()
 
 
-@pytest.mark.parametrize(
-    ("args", "message"),
-    [
-        (["arm.lengths=[-3,2]"], "arm.lengths:"),
-        (["task=tracking", "sim.dt=0"], "sim.dt:"),
-        (["task=tracking", "arm=rrr", "controller=joint_space"], "controller=joint_space"),
-        (["task=tracking", "trajectory.center=[4.5,0]"], "trajectory:"),
-        (["grid.resolution=0"], "grid.resolution:"),
-    ],
-)
-def test_bad_value_is_one_line_and_exit_2(tmp_path, args, message):
-    run_dir = tmp_path / "run"
-    done = manip_run(*args, f"hydra.run.dir={run_dir}")
+# Each bad input through the real command line: (arguments, text the one-line error must hold).
+BAD_VALUES = [
+    (["arm.lengths=[-3,2]"], "arm.lengths:"),
+    (["arm.lengths=[3,2,1]"], "arm.lengths:"),
+    (["arm=rp", "arm.limits=[null,[1.5,0.5]]"], "arm.limits[1]:"),
+    (["arm=rp", "arm.limits=null"], "arm.limits[1]:"),
+    (["arm.joints=RX", "arm.lengths=[1,1]"], "arm.joints:"),
+    (["grid.resolution=0"], "grid.resolution:"),
+    (["grid.ellipse_scale=0"], "grid.ellipse_scale:"),
+    (["task=tracking", "sim.dt=0"], "sim.dt:"),
+    (["task=tracking", "sim.duration=-1"], "sim.duration:"),
+    (["task=tracking", "sim.rollouts=0"], "sim.rollouts:"),
+    (["task=tracking", "controller.gain=300"], "K*dt"),
+    (["task=tracking", "trajectory.center=[4.5,0]"], "trajectory:"),
+    (["task=tracking", "arm=rp", "trajectory.radii=[0.6,0.6]"], "trajectory:"),
+    (["task=tracking", "arm=rrr", "controller=joint_space"], "controller=joint_space"),
+    (["task=tracking", "arm=rr", "controller=nullspace"], "controller=nullspace"),
+    (
+        ["task=tracking", "arm=rrr", "controller=augmented", "controller.constraint=[[1,0]]"],
+        "controller.constraint:",
+    ),
+    (
+        [
+            "task=tracking",
+            "arm=rrr",
+            "controller=augmented",
+            "controller.constraint=[[1,0,0],[0,1,0]]",
+        ],
+        "controller.constraint:",
+    ),
+    (["+arm.colour=red"], "arm.colour: unknown key"),
+    (["+typo=1"], "typo: unknown key"),
+]
+# Wrong types, unknown options and keys: Hydra's own message, before any job starts.
+BAD_STRUCTURE = [["arm=xyz"], ["arm.lengths=abc"], ["arm.foo=1"], ["sim.rollouts=many"]]
+
+
+def test_every_bad_input_is_one_line_a_nonzero_exit_and_no_output(tmp_path):
+    cases = [(args, message, tmp_path / f"run{i}") for i, (args, message) in enumerate(BAD_VALUES)]
+    cases += [(args, None, tmp_path / f"structure{i}") for i, args in enumerate(BAD_STRUCTURE)]
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        done = list(pool.map(lambda case: manip_run(*case[0], f"hydra.run.dir={case[2]}"), cases))
+    problems = []
+    for (args, message, run_dir), result in zip(cases, done, strict=True):
+        lines = result.stderr.strip().splitlines()
+        if message is None:
+            ok = result.returncode != 0 and "Traceback" not in result.stderr
+            ok = ok and not run_dir.exists()
+        else:
+            ok = result.returncode == 2 and len(lines) == 1
+            ok = ok and lines[0].startswith("manip-run: error: ") and message in lines[0]
+        ok = (
+            ok and not (run_dir / "summary.parquet").exists() and not (run_dir / "run.rrd").exists()
+        )
+        if not ok:
+            problems.append(f"{args}: exit {result.returncode}, stderr {result.stderr[-400:]!r}")
+    assert len(cases) >= 20
+    assert not problems, "\n".join(problems)
+
+
+def test_unwritable_output_directory_fails_before_any_work(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    done = manip_run(f"hydra.run.dir={blocker}/run")
     assert done.returncode == 2
-    lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("manip-run: error: ") and message in lines[0]
-    assert not (run_dir / "summary.parquet").exists() and not (run_dir / "run.rrd").exists()
+    assert done.stderr.strip().startswith("manip-run: error: hydra.run.dir: cannot write")
 
 
-@pytest.mark.parametrize("args", [["arm=xyz"], ["arm.lengths=abc"], ["arm.foo=1"]])
-def test_hydra_rejects_bad_structure_before_any_work(tmp_path, args):
-    run_dir = tmp_path / "run"
-    done = manip_run(*args, f"hydra.run.dir={run_dir}")
-    assert done.returncode != 0 and "Traceback" not in done.stderr
-    assert not run_dir.exists()
+def test_rerunning_a_sweep_skips_finished_jobs(tmp_path):
+    sweep = tmp_path / "sweep"
+    first = manip_run("-m", "arm=rr,rp", "grid.resolution=21", f"hydra.sweep.dir={sweep}")
+    assert first.returncode == 0, first.stderr
+    before = pd.read_parquet(sweep / "summary.parquet")
+    again = manip_run("-m", "arm=rr,rp,rrr", "grid.resolution=21", f"hydra.sweep.dir={sweep}")
+    assert again.returncode == 0, again.stderr
+    assert again.stdout.count("already finished") == 2
+    after = pd.read_parquet(sweep / "summary.parquet")
+    assert len(after) == 3
+    pd.testing.assert_frame_equal(after.iloc[:2][before.columns], before)
 
 
 def test_help_lists_groups_and_options():
