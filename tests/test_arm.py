@@ -1,0 +1,416 @@
+"""Tests of manip.arm: forward kinematics, Jacobians, closed-form and numeric IK."""
+
+import numpy as np
+import pytest
+
+from manip.arm import Arm, rp_arm, rr_arm, rrr_arm, wrap_angle
+from manip.errors import InvalidArmError, ManipError
+
+PI = np.pi
+CONVENTIONS = ("relative", "absolute")
+
+
+def make_arm(kind, convention="relative"):
+    """The arms used throughout: the shipped ones and two mixed chains."""
+    if kind == "RR":
+        return rr_arm(angle_convention=convention)
+    if kind == "RP":
+        return rp_arm(angle_convention=convention)
+    if kind == "RRR":
+        return rrr_arm(angle_convention=convention)
+    if kind == "RPR":
+        return Arm(
+            "RPR",
+            (1.0, 0.5, 0.8),
+            limits=((-PI, PI), (-0.3, 0.7), (-PI, PI)),
+            angle_convention=convention,
+        )
+    if kind == "PRR":
+        return Arm(
+            "PRR",
+            (0.5, 1.0, 0.7),
+            limits=((-1.0, 1.0), (-PI, PI), (-PI, PI)),
+            angle_convention=convention,
+        )
+    if kind == "PR":
+        return Arm("PR", (1.0, 1.0), limits=((-1.0, 1.0), (-PI, PI)), angle_convention=convention)
+    raise ValueError(kind)
+
+
+ARM_KINDS = ("RR", "RP", "RRR", "RPR", "PRR", "PR")
+
+
+def random_configurations(arm, size, seed=0):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(arm.lower, arm.upper, size=(*np.atleast_1d(size), arm.dof))
+
+
+def loop_forward_kinematics(arm, q_relative):
+    """Independent FK: walk the chain joint by joint (relative joint variables, one config)."""
+    heading, position = 0.0, np.zeros(2)
+    for joint, length, value in zip(arm.joints, arm.lengths, q_relative, strict=True):
+        if joint == "R":
+            heading += value
+            segment = length
+        else:
+            segment = length + value
+        position = position + segment * np.array([np.cos(heading), np.sin(heading)])
+    return position
+
+
+def relative_from_absolute(arm, theta):
+    """Joint variables from absolute link angles: each revolute minus the previous revolute."""
+    q = np.array(theta, dtype=float)
+    previous = None
+    for i, joint in enumerate(arm.joints):
+        if joint == "R":
+            if previous is not None:
+                q[..., i] = theta[..., i] - theta[..., previous]
+            previous = i
+    return q
+
+
+def finite_difference_jacobian(arm, q, step=1e-6):
+    """Central differences of FK, ``(..., 2, n)``."""
+    columns = []
+    for j in range(arm.dof):
+        offset = np.zeros(arm.dof)
+        offset[j] = step
+        columns.append(
+            (arm.forward_kinematics(q + offset) - arm.forward_kinematics(q - offset)) / (2 * step)
+        )
+    return np.stack(columns, axis=-1)
+
+
+# ---------------------------------------------------------------------- forward kinematics
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("kind", ARM_KINDS)
+def test_forward_kinematics_matches_joint_by_joint_loop(kind, convention):
+    arm = make_arm(kind, convention)
+    q = random_configurations(arm, 50, seed=1)
+    x = arm.forward_kinematics(q)
+    q_relative = relative_from_absolute(arm, q) if convention == "absolute" else q
+    expected = np.array([loop_forward_kinematics(arm, row) for row in q_relative])
+    np.testing.assert_allclose(x, expected, atol=1e-12)
+
+
+def test_forward_kinematics_rr_closed_form_from_notes():
+    arm = rr_arm()
+    q = random_configurations(arm, 100, seed=2)
+    q1, q2 = q[:, 0], q[:, 1]
+    expected = np.stack(
+        [3 * np.cos(q1) + 2 * np.cos(q1 + q2), 3 * np.sin(q1) + 2 * np.sin(q1 + q2)], -1
+    )
+    np.testing.assert_allclose(arm.forward_kinematics(q), expected, atol=1e-12)
+
+
+def test_forward_kinematics_rp_is_extension_along_first_angle():
+    arm = rp_arm()
+    q = random_configurations(arm, 100, seed=3)
+    expected = q[:, 1:] * np.stack([np.cos(q[:, 0]), np.sin(q[:, 0])], -1)
+    np.testing.assert_allclose(arm.forward_kinematics(q), expected, atol=1e-12)
+
+
+def test_absolute_convention_is_sum_of_link_vectors_at_absolute_angles():
+    arm = rrr_arm(angle_convention="absolute")
+    theta = random_configurations(arm, 100, seed=4)
+    expected = np.stack([np.cos(theta).sum(-1), np.sin(theta).sum(-1)], -1)  # links of length 1
+    np.testing.assert_allclose(arm.forward_kinematics(theta), expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ARM_KINDS)
+def test_to_relative_and_from_relative_are_inverse_and_match_link_angle_differences(kind):
+    arm = make_arm(kind, "absolute")
+    theta = random_configurations(arm, 20, seed=5)
+    np.testing.assert_allclose(arm.to_relative(theta), relative_from_absolute(arm, theta))
+    np.testing.assert_allclose(arm.from_relative(arm.to_relative(theta)), theta, atol=1e-12)
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("kind", ARM_KINDS)
+def test_joint_positions_start_at_base_end_at_fk_with_segment_lengths(kind, convention):
+    arm = make_arm(kind, convention)
+    q = random_configurations(arm, 30, seed=6)
+    points = arm.joint_positions(q)
+    assert points.shape == (30, arm.dof + 1, 2)
+    np.testing.assert_array_equal(points[:, 0], 0.0)
+    np.testing.assert_allclose(points[:, -1], arm.forward_kinematics(q), atol=1e-12)
+    q_relative = relative_from_absolute(arm, q) if convention == "absolute" else q
+    expected_lengths = np.asarray(arm.lengths) + np.where(arm.is_revolute, 0.0, q_relative)
+    segment_lengths = np.linalg.norm(np.diff(points, axis=1), axis=-1)
+    np.testing.assert_allclose(segment_lengths, np.abs(expected_lengths), atol=1e-12)
+
+
+# ---------------------------------------------------------------------- Jacobians
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("kind", ARM_KINDS)
+def test_jacobian_matches_central_finite_differences(kind, convention):
+    arm = make_arm(kind, convention)
+    q = random_configurations(arm, 200, seed=7)
+    np.testing.assert_allclose(arm.jacobian(q), finite_difference_jacobian(arm, q), atol=1e-7)
+
+
+def test_rr_jacobians_match_the_two_closed_forms_of_the_notes():
+    q = random_configurations(rr_arm(), 100, seed=8)
+    q1, q2 = q[:, 0], q[:, 1]
+    s1, c1, s12, c12 = np.sin(q1), np.cos(q1), np.sin(q1 + q2), np.cos(q1 + q2)
+    relative = np.stack(
+        [
+            np.stack([-3 * s1 - 2 * s12, -2 * s12], -1),
+            np.stack([3 * c1 + 2 * c12, 2 * c12], -1),
+        ],
+        -2,
+    )
+    np.testing.assert_allclose(rr_arm().jacobian(q), relative, atol=1e-12)
+    # J_abs of the notes, evaluated at the absolute link angles (phi1, phi2) = (q1, q1 + q2).
+    absolute = np.stack([np.stack([-3 * s1, -2 * s12], -1), np.stack([3 * c1, 2 * c12], -1)], -2)
+    theta = np.stack([q1, q1 + q2], -1)
+    np.testing.assert_allclose(
+        rr_arm(angle_convention="absolute").jacobian(theta), absolute, atol=1e-12
+    )
+
+
+def test_rr_jacobian_determinant_is_a1_a2_sin_q2_in_both_conventions():
+    q = random_configurations(rr_arm(), 100, seed=9)
+    expected = 6.0 * np.sin(q[:, 1])
+    np.testing.assert_allclose(np.linalg.det(rr_arm().jacobian(q)), expected, atol=1e-12)
+    absolute = rr_arm(angle_convention="absolute")
+    theta = absolute.from_relative(q)
+    np.testing.assert_allclose(np.linalg.det(absolute.jacobian(theta)), expected, atol=1e-12)
+
+
+def test_rp_jacobian_matches_notes():
+    q = random_configurations(rp_arm(), 100, seed=10)
+    s, c, d = np.sin(q[:, 0]), np.cos(q[:, 0]), q[:, 1]
+    expected = np.stack([np.stack([-d * s, c], -1), np.stack([d * c, s], -1)], -2)
+    np.testing.assert_allclose(rp_arm().jacobian(q), expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("kind", ("RR", "RP", "RRR", "RPR"))
+def test_batched_shapes_and_batch_equals_single_evaluations(kind, convention):
+    arm = make_arm(kind, convention)
+    q = random_configurations(arm, (4, 5), seed=11)
+    x, jacobian, points = arm.forward_kinematics(q), arm.jacobian(q), arm.joint_positions(q)
+    assert x.shape == (4, 5, 2)
+    assert jacobian.shape == (4, 5, 2, arm.dof)
+    assert points.shape == (4, 5, arm.dof + 1, 2)
+    for i in range(4):
+        for j in range(5):
+            np.testing.assert_allclose(x[i, j], arm.forward_kinematics(q[i, j]), atol=1e-14)
+            np.testing.assert_allclose(jacobian[i, j], arm.jacobian(q[i, j]), atol=1e-14)
+    assert arm.forward_kinematics(q[0, 0]).shape == (2,)
+    assert arm.jacobian(q[0, 0]).shape == (2, arm.dof)
+
+
+# ---------------------------------------------------------------------- helpers and limits
+def test_wrap_angle_maps_into_half_open_interval_and_preserves_angle():
+    angles = np.concatenate([np.linspace(-20, 20, 1001), [-PI, PI, 3 * PI, -3 * PI, 0.0]])
+    wrapped = wrap_angle(angles)
+    assert np.all(wrapped > -PI) and np.all(wrapped <= PI)
+    turns = (angles - wrapped) / (2 * PI)
+    np.testing.assert_allclose(turns, np.round(turns), atol=1e-12)
+    assert wrap_angle(np.array(-PI)) == PI
+
+
+def test_within_limits_wraps_revolute_joints_and_checks_prismatic_ones():
+    arm = rp_arm()
+    q = np.array([[7.0, 1.0], [-7.0, 0.5], [0.0, 1.5], [0.0, 0.49], [0.0, 1.51]])
+    np.testing.assert_array_equal(arm.within_limits(q), [True, True, True, False, False])
+    narrow = Arm("RR", (1.0, 1.0), limits=((-1.0, 1.0), (-PI, PI)))
+    q = np.array([[0.5, 3.0], [1.2, 0.0], [0.5 + 2 * PI, 0.0]])
+    np.testing.assert_array_equal(narrow.within_limits(q), [True, False, True])
+
+
+@pytest.mark.parametrize(
+    ("arm", "expected"),
+    [(rr_arm(), (1.0, 5.0)), (rp_arm(), (0.5, 1.5)), (rrr_arm(), (0.0, 3.0))],
+    ids=["RR", "RP", "RRR"],
+)
+def test_radial_range_matches_closed_form_and_bounds_sampled_radii(arm, expected):
+    np.testing.assert_allclose(arm.radial_range, expected, atol=1e-12)
+    assert arm.reach == pytest.approx(expected[1])
+    radii = np.linalg.norm(arm.forward_kinematics(random_configurations(arm, 5000, 12)), axis=-1)
+    assert radii.min() >= expected[0] - 1e-12
+    assert radii.max() <= expected[1] + 1e-12
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"joints": "RX", "lengths": (1.0, 1.0)},
+        {"joints": "", "lengths": ()},
+        {"joints": "RR", "lengths": (1.0,)},
+        {"joints": "RR", "lengths": (1.0, -1.0)},
+        {"joints": "RR", "lengths": (1.0, np.inf)},
+        {"joints": "RP", "lengths": (0.0, 0.0)},
+        {"joints": "RP", "lengths": (0.0, 0.0), "limits": ((-PI, PI), (1.0, 0.5))},
+        {"joints": "RP", "lengths": (0.0, 0.0), "limits": ((-PI, PI), (0.0, np.inf))},
+        {"joints": "RR", "lengths": (1.0, 1.0), "limits": ((-PI, PI),)},
+        {"joints": "RR", "lengths": (1.0, 1.0), "angle_convention": "degrees"},
+    ],
+)
+def test_invalid_arm_descriptions_raise_invalid_arm_error(kwargs):
+    with pytest.raises(InvalidArmError):
+        Arm(**kwargs)
+    assert issubclass(InvalidArmError, ManipError) and issubclass(ManipError, ValueError)
+
+
+def test_lowercase_joint_string_is_normalised():
+    arm = Arm("rr", (1.0, 2.0))
+    assert arm.joints == "RR" and arm.dof == 2
+
+
+# ---------------------------------------------------------------------- closed-form IK
+def task_grid(half_width, resolution):
+    axis = np.linspace(-half_width, half_width, resolution)
+    return np.stack(np.meshgrid(axis, axis), axis=-1)
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("elbow", ("up", "down"))
+def test_rr_ik_round_trips_on_reachable_grid_and_mask_is_the_annulus(elbow, convention):
+    arm = rr_arm(angle_convention=convention)
+    points = task_grid(5.5, 81)
+    q, reachable = arm.inverse_kinematics(points, elbow=elbow)
+    radius = np.linalg.norm(points, axis=-1)
+    inside = (radius > 1.0 + 1e-9) & (radius < 5.0 - 1e-9)
+    outside = (radius < 1.0 - 1e-9) | (radius > 5.0 + 1e-9)
+    assert np.all(reachable[inside]) and not np.any(reachable[outside])
+    assert inside.sum() > 1000
+    np.testing.assert_allclose(arm.forward_kinematics(q[reachable]), points[reachable], atol=1e-9)
+    # Elbow branch: "up" takes q2 <= 0, "down" q2 >= 0 (relative joint angle).
+    q2 = arm.to_relative(q[inside])[:, 1]
+    q2 = wrap_angle(q2)
+    assert np.all(q2 <= 1e-12) if elbow == "up" else np.all(q2 >= -1e-12)
+    assert np.all((q[inside] > -PI) & (q[inside] <= PI))
+
+
+def test_rr_ik_branches_are_mirror_solutions():
+    arm = rr_arm()
+    points = task_grid(4.0, 21).reshape(-1, 2)
+    q_up, ok_up = arm.inverse_kinematics(points, "up")
+    q_down, ok_down = arm.inverse_kinematics(points, "down")
+    np.testing.assert_array_equal(ok_up, ok_down)
+    np.testing.assert_allclose(q_up[ok_up, 1], -q_down[ok_up, 1], atol=1e-12)
+
+
+def test_rp_ik_honours_extension_limits():
+    arm = rp_arm()
+    points = task_grid(2.0, 81)
+    q, reachable = arm.inverse_kinematics(points, elbow="up")
+    radius = np.linalg.norm(points, axis=-1)
+    inside = (radius > 0.5 + 1e-9) & (radius < 1.5 - 1e-9)
+    outside = (radius < 0.5 - 1e-9) | (radius > 1.5 + 1e-9)
+    assert inside.sum() > 500 and outside.sum() > 500
+    assert np.all(reachable[inside]) and not np.any(reachable[outside])
+    np.testing.assert_allclose(arm.forward_kinematics(q[reachable]), points[reachable], atol=1e-12)
+    np.testing.assert_allclose(q[reachable, 1], radius[reachable], atol=1e-12)
+    # "down" points the link away from the target, needing d = -r < 0.5: never reachable here.
+    _, reachable_down = arm.inverse_kinematics(points, elbow="down")
+    assert not reachable_down.any()
+
+
+def test_rp_ik_with_link_offsets_extends_by_radius_minus_offsets():
+    # Offsets a1 + a2 = 0.5 shift the annulus to [1, 2].
+    arm = Arm("RP", (0.3, 0.2), limits=((-PI, PI), (0.5, 1.5)))
+    assert arm.radial_range == pytest.approx((1.0, 2.0))
+    points = task_grid(2.5, 51)
+    q, reachable = arm.inverse_kinematics(points)
+    radius = np.linalg.norm(points, axis=-1)
+    inside = (radius > 1.0 + 1e-9) & (radius < 2.0 - 1e-9)
+    outside = (radius < 1.0 - 1e-9) | (radius > 2.0 + 1e-9)
+    assert np.all(reachable[inside]) and not np.any(reachable[outside])
+    np.testing.assert_allclose(arm.forward_kinematics(q[reachable]), points[reachable], atol=1e-12)
+    np.testing.assert_allclose(q[reachable, 1], radius[reachable] - 0.5, atol=1e-12)
+
+
+def test_rp_ik_down_branch_reaches_when_limits_allow_negative_extension():
+    arm = Arm("RP", (0.0, 0.0), limits=((-PI, PI), (-1.5, -0.5)))
+    x = np.array([[1.0, 0.0], [0.0, -1.2], [-0.6, 0.6]])
+    q, reachable = arm.inverse_kinematics(x, elbow="down")
+    assert reachable.all()
+    np.testing.assert_allclose(arm.forward_kinematics(q), x, atol=1e-12)
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("elbow", ("up", "down"))
+def test_pr_ik_round_trips_and_mask_matches_independent_condition(elbow, convention):
+    arm = make_arm("PR", convention)  # d in [-1, 1], links 1 and 1
+    points = task_grid(3.5, 71)
+    q, reachable = arm.inverse_kinematics(points, elbow=elbow)
+    px, py = points[..., 0], points[..., 1]
+    # Independent criterion: |y| <= a2 and the slide d = x - a1 - a2 cos(phi) within [-1, 1],
+    # with cos(phi) >= 0 on "up" and <= 0 on "down".
+    cos_phi = np.sqrt(np.clip(1.0 - py**2, 0.0, None)) * (1.0 if elbow == "up" else -1.0)
+    d = px - 1.0 - cos_phi
+    margin = 1e-6
+    inside = (np.abs(py) < 1 - margin) & (d > -1 + margin) & (d < 1 - margin)
+    outside = (np.abs(py) > 1 + margin) | (d < -1 - margin) | (d > 1 + margin)
+    assert inside.sum() > 100
+    assert np.all(reachable[inside]) and not np.any(reachable[outside])
+    np.testing.assert_allclose(arm.forward_kinematics(q[reachable]), points[reachable], atol=1e-12)
+
+
+def test_closed_form_ik_rejects_redundant_arm_and_bad_elbow():
+    with pytest.raises(InvalidArmError):
+        rrr_arm().inverse_kinematics(np.array([1.0, 1.0]))
+    with pytest.raises(InvalidArmError):
+        rr_arm().inverse_kinematics(np.array([1.0, 1.0]), elbow="sideways")
+
+
+def test_ik_boundary_points_count_as_reachable_and_points_just_outside_do_not():
+    arm = rr_arm()
+    angles = np.linspace(-PI, PI, 37)
+    direction = np.stack([np.cos(angles), np.sin(angles)], -1)
+    for radius in (1.0, 5.0):
+        x = radius * direction
+        q, reachable = arm.inverse_kinematics(x)
+        assert reachable.all()
+        np.testing.assert_allclose(arm.forward_kinematics(q), x, atol=1e-7)
+    # A relative 1e-6 beyond either boundary is far past the 1e-9 rounding slack.
+    for radius in (1.0 - 1e-6, 5.0 + 1e-6):
+        _, reachable = arm.inverse_kinematics(radius * direction)
+        assert not reachable.any()
+
+
+# ---------------------------------------------------------------------- numeric IK
+def test_numeric_ik_converges_for_rrr_from_fixed_and_random_seeds():
+    arm = rrr_arm()
+    rng = np.random.default_rng(13)
+    radius = rng.uniform(0.2, 2.9, 300)
+    bearing = rng.uniform(-PI, PI, 300)
+    targets = np.stack([radius * np.cos(bearing), radius * np.sin(bearing)], -1)
+    for seeds in (np.full(3, 0.5), rng.uniform(-PI, PI, (300, 3))):
+        q, converged = arm.inverse_kinematics_numeric(targets, seeds)
+        assert converged.all()
+        np.testing.assert_allclose(arm.forward_kinematics(q), targets, atol=1e-9)
+        assert np.all((q > -PI) & (q <= PI))
+
+
+def test_numeric_ik_reports_unreachable_target_as_not_converged():
+    arm = rrr_arm()
+    q, converged = arm.inverse_kinematics_numeric(np.array([[3.5, 0.0], [1.0, 1.0]]), np.ones(3))
+    np.testing.assert_array_equal(converged, [False, True])
+    assert np.all(np.isfinite(q))
+
+
+def test_numeric_ik_agrees_with_closed_form_on_rr():
+    arm = rr_arm()
+    targets = np.array([[3.0, 1.0], [-2.0, 2.5], [0.5, -1.5]])
+    q_closed, _ = arm.inverse_kinematics(targets, elbow="down")
+    q_numeric, converged = arm.inverse_kinematics_numeric(targets, q_closed + 0.05)
+    assert converged.all()
+    np.testing.assert_allclose(q_numeric, q_closed, atol=1e-8)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="BUG (reported): inverse_kinematics_numeric flags convergence at error < "
+    "sqrt(tolerance) * reach (3e-5 here), not tolerance * reach as documented, so a target "
+    "2e-5 beyond the reach counts as converged",
+)
+def test_numeric_ik_does_not_report_a_target_just_beyond_reach_as_converged():
+    arm = rrr_arm()
+    _, converged = arm.inverse_kinematics_numeric(np.array([[3.0 + 2e-5, 0.0]]), np.full(3, 0.5))
+    assert not converged[0]

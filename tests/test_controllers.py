@@ -1,0 +1,289 @@
+"""Tests of manip.controllers and the pseudoinverse algebra of manip.linalg."""
+
+import numpy as np
+import pytest
+
+from manip.arm import Arm, rp_arm, rr_arm, rrr_arm
+from manip.controllers import (
+    CONTROLLERS,
+    Augmented,
+    DampedLeastSquares,
+    JointSpace,
+    NullSpace,
+    Pseudoinverse,
+    Reference,
+    TaskSpace,
+)
+from manip.errors import IncompatibleControllerError
+from manip.linalg import damped_pseudoinverse_apply, null_space_projector, pseudoinverse
+
+PI = np.pi
+
+
+def regular_rrr_configurations(count, seed):
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-PI, PI, (4 * count, 3))
+    sigma = np.linalg.svd(rrr_arm().jacobian(q), compute_uv=False)
+    return q[sigma[:, 1] > 0.05][:count]
+
+
+def random_reference(arm, count, seed):
+    rng = np.random.default_rng(seed)
+    return Reference(rng.normal(size=(count, 2)), rng.normal(size=(count, 2)))
+
+
+# ---------------------------------------------------------------------- linear algebra
+def test_null_space_projector_identities_for_random_rrr_configurations():
+    q = regular_rrr_configurations(100, seed=1)
+    jacobian = rrr_arm().jacobian(q)
+    projector = null_space_projector(jacobian)
+    assert projector.shape == (100, 3, 3)
+    np.testing.assert_allclose(jacobian @ projector, 0.0, atol=1e-12)
+    np.testing.assert_allclose(projector @ projector, projector, atol=1e-12)
+    np.testing.assert_allclose(projector, np.swapaxes(projector, -1, -2), atol=1e-12)
+    # Independently: the projector onto the null space from the SVD, v3 v3^T.
+    _, _, vt = np.linalg.svd(jacobian)
+    np.testing.assert_allclose(projector, vt[:, 2, :, None] * vt[:, 2, None, :], atol=1e-10)
+    np.testing.assert_allclose(np.trace(projector, axis1=1, axis2=2), 1.0, atol=1e-12)
+
+
+def test_pseudoinverse_matches_numpy_pinv():
+    jacobian = rrr_arm().jacobian(regular_rrr_configurations(50, seed=2))
+    np.testing.assert_allclose(pseudoinverse(jacobian), np.linalg.pinv(jacobian), atol=1e-10)
+    np.testing.assert_allclose(
+        jacobian @ pseudoinverse(jacobian), np.broadcast_to(np.eye(2), (50, 2, 2)), atol=1e-12
+    )
+
+
+@pytest.mark.parametrize("damping", [0.0, 0.01, 0.5])
+def test_damped_pseudoinverse_apply_matches_svd_formula(damping):
+    jacobian = rrr_arm().jacobian(regular_rrr_configurations(50, seed=3))
+    rhs = np.random.default_rng(4).normal(size=(50, 2))
+    u, sigma, vt = np.linalg.svd(jacobian, full_matrices=False)
+    weights = sigma / (sigma**2 + damping**2)
+    expected = np.einsum("rij,ri->rj", vt, np.einsum("rji,rj->ri", u, rhs) * weights)
+    np.testing.assert_allclose(
+        damped_pseudoinverse_apply(jacobian, rhs, damping), expected, atol=1e-10
+    )
+
+
+def test_damped_pseudoinverse_apply_is_finite_for_a_singular_jacobian():
+    jacobian = rr_arm().jacobian(np.array([[0.3, 0.0]]))  # stretched: rank one
+    qdot = damped_pseudoinverse_apply(jacobian, np.array([[1.0, 1.0]]), 1e-3)
+    assert np.isfinite(qdot).all()
+
+
+# ---------------------------------------------------------------------- controller laws
+def test_pseudoinverse_command_realises_the_task_velocity_with_minimum_norm():
+    arm = rrr_arm()
+    q = regular_rrr_configurations(40, seed=5)
+    reference = random_reference(arm, 40, seed=6)
+    controller = Pseudoinverse(gain=3.0)
+    command = controller.command(arm, q, reference)
+    jacobian = arm.jacobian(q)
+    v = reference.xdot + 3.0 * (reference.x - arm.forward_kinematics(q))
+    np.testing.assert_allclose(np.einsum("rij,rj->ri", jacobian, command.qdot), v, atol=1e-10)
+    expected = np.einsum("rij,rj->ri", np.linalg.pinv(jacobian), v)
+    np.testing.assert_allclose(command.qdot, expected, atol=1e-10)
+    sigma = np.linalg.svd(jacobian, compute_uv=False)
+    np.testing.assert_allclose(command.sigma_min, sigma[:, 1], atol=1e-12)
+
+
+def test_nullspace_minus_pseudoinverse_has_zero_task_velocity_and_descends_potential():
+    arm = rrr_arm()
+    q = regular_rrr_configurations(60, seed=7)
+    reference = random_reference(arm, 60, seed=8)
+    plain = Pseudoinverse(gain=2.0).command(arm, q, reference).qdot
+    weights = (1.0, 2.0, 0.5)
+    projected = NullSpace(gain=2.0, potential_gain=1.5, weights=weights).command(arm, q, reference)
+    difference = projected.qdot - plain
+    jacobian = arm.jacobian(q)
+    np.testing.assert_allclose(np.einsum("rij,rj->ri", jacobian, difference), 0.0, atol=1e-10)
+    assert np.abs(difference).max() > 0.1  # the secondary task does something
+    # It is exactly -k0 * (v3 v3^T) grad V with v3 the null vector from numpy's SVD.
+    gradient = np.asarray(weights) * q
+    _, _, vt = np.linalg.svd(jacobian)
+    null = vt[:, 2]
+    expected = -1.5 * np.einsum("ri,ri->r", null, gradient)[:, None] * null
+    np.testing.assert_allclose(difference, expected, atol=1e-10)
+    # ... so it never increases V: grad V . difference <= 0.
+    assert np.all(np.einsum("ri,ri->r", gradient, difference) <= 1e-12)
+
+
+def test_nullspace_potential_and_gradient():
+    controller = NullSpace(weights=(1.0, 2.0, 3.0))
+    q = np.array([[1.0, -1.0, 2.0]])
+    np.testing.assert_allclose(controller.potential_gradient(q), [[1.0, -2.0, 6.0]])
+    np.testing.assert_allclose(controller.potential(q), [0.5 * (1 + 2 + 12)])
+    np.testing.assert_allclose(NullSpace().potential(q), [0.5 * 6.0])
+
+
+def test_nullspace_skips_secondary_task_at_a_singular_configuration():
+    arm = rrr_arm()
+    q = np.array([[0.3, 0.0, 0.0]])  # stretched: J has rank one
+    reference = Reference(np.array([[2.0, 1.0]]), np.array([[0.1, 0.2]]))
+    projected = NullSpace(gain=1.0).command(arm, q, reference)
+    plain = Pseudoinverse(gain=1.0).command(arm, q, reference)
+    assert np.isfinite(projected.qdot).all()
+    np.testing.assert_allclose(projected.qdot, plain.qdot, atol=1e-12)
+    assert projected.sigma_min[0] == 0.0
+
+
+def test_task_space_command_solves_the_square_system():
+    arm = rr_arm()
+    q = np.random.default_rng(9).uniform(-PI, PI, (30, 2))
+    q = q[np.abs(np.sin(q[:, 1])) > 0.1]
+    reference = random_reference(arm, len(q), seed=10)
+    command = TaskSpace(gain=4.0).command(arm, q, reference)
+    v = reference.xdot + 4.0 * (reference.x - arm.forward_kinematics(q))
+    expected = np.linalg.solve(arm.jacobian(q), v[..., None])[..., 0]
+    np.testing.assert_allclose(command.qdot, expected, atol=1e-9)
+
+
+def test_task_space_command_is_damped_and_finite_at_a_singularity():
+    arm = rr_arm()
+    q = np.array([[0.2, 0.0], [0.2, 1.0]])
+    reference = Reference(np.array([[5.0, 0.0], [1.0, 3.0]]), np.array([[0.0, 1.0], [1.0, 0.0]]))
+    controller = TaskSpace(gain=1.0, singular_tolerance=1e-3)
+    command = controller.command(arm, q, reference)
+    assert np.isfinite(command.qdot).all()
+    assert command.sigma_min[0] == 0.0 and command.sigma_min[1] > 1e-3
+    v = controller.task_velocity(arm, q, reference)
+    # Singular row: damped least squares with lambda = tolerance, by SVD.
+    u, sigma, vt = np.linalg.svd(arm.jacobian(q[0]))
+    expected = vt.T @ ((sigma / (sigma**2 + 1e-6)) * (u.T @ v[0]))
+    np.testing.assert_allclose(command.qdot[0], expected, atol=1e-9)
+    np.testing.assert_allclose(command.qdot[1], np.linalg.solve(arm.jacobian(q[1]), v[1]))
+
+
+def test_damped_least_squares_command_matches_svd_formula():
+    arm = rrr_arm()
+    q = regular_rrr_configurations(20, seed=11)
+    reference = random_reference(arm, 20, seed=12)
+    controller = DampedLeastSquares(gain=2.0, damping=0.3)
+    command = controller.command(arm, q, reference)
+    v = controller.task_velocity(arm, q, reference)
+    jacobian = arm.jacobian(q)
+    expected = np.einsum(
+        "rji,rj->ri",
+        jacobian,
+        np.linalg.solve(jacobian @ np.swapaxes(jacobian, 1, 2) + 0.09 * np.eye(2), v[..., None])[
+            ..., 0
+        ],
+    )
+    np.testing.assert_allclose(command.qdot, expected, atol=1e-10)
+
+
+def test_joint_space_command_wraps_revolute_error_but_not_prismatic():
+    rr = rr_arm()
+    q = np.array([[-PI + 0.1, 0.0]])
+    reference = Reference(
+        np.zeros((1, 2)), np.zeros((1, 2)), np.array([[PI - 0.1, 0.5]]), np.array([[0.2, 0.3]])
+    )
+    command = JointSpace(gain=2.0).command(rr, q, reference)
+    np.testing.assert_allclose(command.qdot, [[0.2 + 2.0 * (-0.2), 0.3 + 2.0 * 0.5]], atol=1e-12)
+    rp = rp_arm()
+    q = np.array([[0.0, 0.5]])
+    reference = Reference(
+        np.zeros((1, 2)), np.zeros((1, 2)), np.array([[0.0, 1.5]]), np.zeros((1, 2))
+    )
+    np.testing.assert_allclose(JointSpace(gain=1.0).command(rp, q, reference).qdot, [[0.0, 1.0]])
+
+
+def test_per_rollout_gains_apply_to_their_own_rollout():
+    arm = rrr_arm()
+    q = regular_rrr_configurations(3, seed=13)
+    reference = random_reference(arm, 3, seed=14)
+    gains = np.array([0.0, 1.0, 7.0])
+    batched = Pseudoinverse(gain=gains).command(arm, q, reference).qdot
+    for r, gain in enumerate(gains):
+        single = Pseudoinverse(gain=float(gain)).command(
+            arm, q[r : r + 1], Reference(reference.x[r : r + 1], reference.xdot[r : r + 1])
+        )
+        np.testing.assert_allclose(batched[r], single.qdot[0], atol=1e-12)
+
+
+def test_augmented_command_satisfies_task_and_constraint_rows():
+    arm = rrr_arm()
+    q = regular_rrr_configurations(40, seed=15)
+    rows = np.array([[1.0, 0.0, 0.0]])
+    augmented_jacobian = np.concatenate([arm.jacobian(q), np.broadcast_to(rows, (40, 1, 3))], 1)
+    sigma = np.linalg.svd(augmented_jacobian, compute_uv=False)
+    keep = sigma[:, -1] > 1e-2
+    q, augmented_jacobian, sigma = q[keep], augmented_jacobian[keep], sigma[keep]
+    reference = random_reference(arm, len(q), seed=16)
+    controller = Augmented(gain=2.0, constraint=((1.0, 0.0, 0.0),))
+    command = controller.command(arm, q, reference)
+    v = controller.task_velocity(arm, q, reference)
+    np.testing.assert_allclose(command.qdot[:, 0], 0.0, atol=1e-10)  # C qdot = 0
+    np.testing.assert_allclose(np.einsum("rij,rj->ri", arm.jacobian(q), command.qdot), v, atol=1e-9)
+    np.testing.assert_allclose(command.sigma_min, sigma[:, -1], atol=1e-12)
+
+
+def test_augmented_default_constraint_keeps_phi2_plus_phi3_rate_zero():
+    arm = rrr_arm()
+    q = regular_rrr_configurations(20, seed=17)
+    reference = random_reference(arm, 20, seed=18)
+    command = Augmented(gain=1.0).command(arm, q, reference)
+    finite = command.sigma_min > 1e-2
+    np.testing.assert_allclose(command.qdot[finite, 1] + command.qdot[finite, 2], 0.0, atol=1e-9)
+
+
+def test_augmented_command_is_finite_at_algorithmic_singularity():
+    # q1 frozen by the constraint and the last two links folded: J has full rank,
+    # [J; (1, 0, 0)] does not.
+    arm = rrr_arm()
+    q = np.array([[0.0, 0.7, PI]])
+    sigma_j = np.linalg.svd(arm.jacobian(q), compute_uv=False)
+    assert sigma_j[0, 1] > 0.1
+    reference = Reference(np.array([[1.0, 0.0]]), np.array([[0.0, 0.5]]))
+    controller = Augmented(constraint=((1.0, 0.0, 0.0),), singular_tolerance=1e-3)
+    command = controller.command(arm, q, reference)
+    assert np.isfinite(command.qdot).all()
+    assert command.sigma_min[0] < 1e-12
+    # The damped inverse of [J; C] with lambda = tolerance: each 1/sigma -> sigma/(sigma^2+l^2).
+    augmented = np.vstack([arm.jacobian(q[0]), [1.0, 0.0, 0.0]])
+    u, sigma, vt = np.linalg.svd(augmented)
+    rhs = np.concatenate([controller.task_velocity(arm, q, reference)[0], [0.0]])
+    expected = vt.T @ (sigma / (sigma**2 + 1e-6) * (u.T @ rhs))
+    np.testing.assert_allclose(command.qdot[0], expected, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("controller", "arm"),
+    [
+        (NullSpace(), rr_arm()),
+        (NullSpace(weights=(1.0, 1.0)), rrr_arm()),
+        (TaskSpace(), rrr_arm()),
+        (JointSpace(), rrr_arm()),
+        (Augmented(constraint=((1.0, 0.0),)), rrr_arm()),
+        (Augmented(constraint=((1.0, 0.0, 0.0), (0.0, 1.0, 0.0))), rrr_arm()),
+        (Augmented(constraint=((1.0, 0.0, 0.0),)), rr_arm()),
+    ],
+    ids=["ns-rr", "ns-weights", "task-rrr", "joint-rrr", "aug-width", "aug-count", "aug-rr"],
+)
+def test_incompatible_controllers_raise(controller, arm):
+    with pytest.raises(IncompatibleControllerError):
+        controller.check(arm)
+
+
+def test_augmented_rejects_dependent_constraint_rows():
+    arm = Arm("RRRR", (1.0, 1.0, 1.0, 1.0))
+    with pytest.raises(IncompatibleControllerError):
+        Augmented(constraint=((1.0, 0.0, 0.0, 0.0), (2.0, 0.0, 0.0, 0.0))).check(arm)
+    Augmented(constraint=((1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))).check(arm)
+
+
+def test_compatible_controllers_pass_check_and_registry_is_complete():
+    for controller in (Pseudoinverse(), DampedLeastSquares(), NullSpace(), Augmented()):
+        controller.check(rrr_arm())
+    for controller in (TaskSpace(), JointSpace(), Pseudoinverse()):
+        controller.check(rr_arm())
+    assert set(CONTROLLERS) == {
+        "joint_space",
+        "task_space",
+        "pseudoinverse",
+        "augmented",
+        "nullspace",
+        "dls",
+    }

@@ -1,0 +1,359 @@
+"""Tests of manip.workspace (task and joint grids, extrema, binning) and manip.ellipses."""
+
+import numpy as np
+import pytest
+
+from manip.arm import rp_arm, rr_arm, rrr_arm
+from manip.ellipses import ellipse_orientation, manipulability_ellipses
+from manip.errors import ManipError
+from manip.metrics import metric_function
+from manip.workspace import (
+    bin_to_task_grid,
+    joint_space_grid,
+    metric_extrema,
+    square_axes,
+    task_space_grid,
+)
+
+PI = np.pi
+
+
+def notes_rr_jacobian(q1, q2, a1=3.0, a2=2.0):
+    """J of the RR arm written out as in the notes, ``(..., 2, 2)``."""
+    s1, c1, s12, c12 = np.sin(q1), np.cos(q1), np.sin(q1 + q2), np.cos(q1 + q2)
+    return np.stack(
+        [
+            np.stack([-a1 * s1 - a2 * s12, -a2 * s12], -1),
+            np.stack([a1 * c1 + a2 * c12, a2 * c12], -1),
+        ],
+        -2,
+    )
+
+
+def notes_rr_abs_jacobian(q1, q2, a1=3.0, a2=2.0):
+    s1, c1, s12, c12 = np.sin(q1), np.cos(q1), np.sin(q1 + q2), np.cos(q1 + q2)
+    return np.stack([np.stack([-a1 * s1, -a2 * s12], -1), np.stack([a1 * c1, a2 * c12], -1)], -2)
+
+
+def rr_metric_of_radius(radius, metric, absolute=False):
+    """Metric of the (3, 2) RR arm at distance ``radius`` from the base, from the law of cosines
+    and numpy's SVD (the metrics of RR do not depend on q1 or on the elbow branch)."""
+    q2 = np.arccos(np.clip((radius**2 - 13.0) / 12.0, -1.0, 1.0))
+    jacobian = (notes_rr_abs_jacobian if absolute else notes_rr_jacobian)(0.0 * q2, q2)
+    sigma = np.linalg.svd(jacobian, compute_uv=False)
+    return sigma[..., 0] * sigma[..., 1] if metric == "yoshikawa" else sigma[..., 1] / sigma[..., 0]
+
+
+def resolution_bracket(metric, resolution, absolute=False):
+    """Bounds on the grid maximum of a radial metric of the RR arm.
+
+    Every circle about the base passes within ``h / sqrt(2)`` of a node of a grid with spacing
+    ``h``, so that node's radius is within ``h / sqrt(2)`` of the best radius ``r*``: the grid
+    maximum lies between ``min f`` over ``|r - r*| <= h / sqrt(2)`` and ``f(r*)``.
+    """
+    radii = np.linspace(1.0, 5.0, 400_001)
+    values = rr_metric_of_radius(radii, metric, absolute)
+    best = radii[np.argmax(values)]
+    spacing = 10.0 / (resolution - 1)
+    window = np.linspace(best - spacing / np.sqrt(2), best + spacing / np.sqrt(2), 2001)
+    return float(rr_metric_of_radius(window, metric, absolute).min()), float(values.max()), best
+
+
+# ---------------------------------------------------------------------- task-space grid
+def test_task_grid_shapes_mask_and_nan_outside_the_rr_annulus():
+    arm = rr_arm()
+    grid = task_space_grid(arm, "isotropy", 41)
+    assert grid.points.shape == (41, 41, 2) and grid.q.shape == (41, 41, 2)
+    assert grid.values.shape == (41, 41) and grid.metric == "isotropy"
+    np.testing.assert_allclose(grid.x_axis, np.linspace(-5, 5, 41))
+    # Row 0 at the bottom: y increases with the row index, x with the column.
+    assert grid.points[0, 0, 1] < grid.points[-1, 0, 1]
+    assert grid.points[0, 0, 0] < grid.points[0, -1, 0]
+    radius = np.linalg.norm(grid.points, axis=-1)
+    inside = (radius > 1 + 1e-9) & (radius < 5 - 1e-9)
+    outside = (radius < 1 - 1e-9) | (radius > 5 + 1e-9)
+    assert grid.reachable[inside].all() and not grid.reachable[outside].any()
+    assert np.isnan(grid.values[~grid.reachable]).all()
+    assert np.isnan(grid.q[~grid.reachable]).all()
+    assert np.isfinite(grid.values[grid.reachable]).all()
+    reachable_q = grid.q[grid.reachable]
+    np.testing.assert_allclose(
+        arm.forward_kinematics(reachable_q), grid.points[grid.reachable], atol=1e-9
+    )
+    sigma = np.linalg.svd(arm.jacobian(reachable_q), compute_uv=False)
+    np.testing.assert_allclose(grid.values[grid.reachable], sigma[:, 1] / sigma[:, 0], atol=1e-10)
+
+
+def test_rr_grid_yoshikawa_maximum_is_6_within_resolution_bound():
+    resolution = 201
+    grid = task_space_grid(rr_arm(), "yoshikawa", resolution)
+    lower, upper, best_radius = resolution_bracket("yoshikawa", resolution)
+    assert upper == pytest.approx(6.0, abs=1e-9)  # the radius scan steps 1e-5
+    assert 6.0 - lower < 2e-3  # the bound itself: h = 0.05, a quadratic loss near the peak
+    low, high = metric_extrema(grid.values, grid.points, grid.q)
+    assert lower - 1e-12 <= high.value <= 6.0 + 1e-12
+    assert high.value == pytest.approx(6.0, abs=2e-3)
+    assert np.linalg.norm(high.x) == pytest.approx(best_radius, abs=0.05)  # sqrt(13)
+    assert low.value == pytest.approx(0.0, abs=1e-6)  # points on the boundaries are singular
+
+
+@pytest.mark.parametrize(
+    ("absolute", "reference"), [(False, 0.9201), (True, 0.6667)], ids=["relative", "absolute"]
+)
+def test_rr_grid_isotropy_maximum_matches_notes_within_resolution_bound(absolute, reference):
+    resolution = 201
+    arm = rr_arm(angle_convention="absolute" if absolute else "relative")
+    grid = task_space_grid(arm, "isotropy", resolution)
+    lower, upper, best_radius = resolution_bracket("isotropy", resolution, absolute)
+    assert upper == pytest.approx(reference, abs=5e-5)
+    _, high = metric_extrema(grid.values, grid.points, grid.q)
+    assert lower - 1e-12 <= high.value <= upper + 1e-9
+    assert high.value == pytest.approx(reference, abs=1e-4)
+    assert np.linalg.norm(high.x) == pytest.approx(best_radius, abs=0.05)
+    np.testing.assert_allclose(arm.forward_kinematics(high.q), high.x, atol=1e-9)
+
+
+def test_rr_isotropy_maximum_is_near_135_degrees_and_two_thirds_absolute():
+    # The same numbers from the grid's joint coordinates: q2 of the best cell.
+    relative = task_space_grid(rr_arm(), "isotropy", 201)
+    _, high = metric_extrema(relative.values, relative.points, relative.q)
+    assert 130 < abs(np.degrees(high.q[1])) < 140
+    absolute_arm = rr_arm(angle_convention="absolute")
+    absolute = task_space_grid(absolute_arm, "isotropy", 201)
+    _, high = metric_extrema(absolute.values, absolute.points, absolute.q)
+    q2 = absolute_arm.to_relative(high.q)[1]
+    assert abs(np.degrees(q2)) == pytest.approx(90.0, abs=2.0)
+
+
+def test_rp_grid_isotropy_in_half_to_one_and_yoshikawa_in_half_to_three_halves():
+    # 61 points on [-1.5, 1.5]: spacing 0.05, so the radii 0.5, 1 and 1.5 are grid nodes.
+    arm = rp_arm()
+    isotropy = task_space_grid(arm, "isotropy", 61)
+    yoshikawa = task_space_grid(arm, "yoshikawa", 61)
+    iso = isotropy.values[isotropy.reachable]
+    yosh = yoshikawa.values[yoshikawa.reachable]
+    assert iso.min() == pytest.approx(0.5, abs=1e-9) and iso.max() == pytest.approx(1.0, abs=1e-12)
+    assert yosh.min() == pytest.approx(0.5, abs=1e-9) and yosh.max() == pytest.approx(1.5, abs=1e-9)
+    radius = np.linalg.norm(yoshikawa.points[yoshikawa.reachable], axis=-1)
+    np.testing.assert_allclose(yosh, radius, atol=1e-12)  # Yoshikawa = d = r
+    np.testing.assert_allclose(iso, np.minimum(radius, 1) / np.maximum(radius, 1), atol=1e-12)
+    low, high = metric_extrema(isotropy.values, isotropy.points, isotropy.q)
+    assert np.linalg.norm(low.x) == pytest.approx(0.5, abs=1e-9)
+    assert np.linalg.norm(high.x) == pytest.approx(1.0, abs=1e-9)
+
+
+def test_square_axes_and_grid_resolution_validation():
+    x_axis, y_axis = square_axes(rr_arm(), 5)
+    np.testing.assert_allclose(x_axis, [-5, -2.5, 0, 2.5, 5])
+    np.testing.assert_allclose(y_axis, x_axis)
+    with pytest.raises(ManipError):
+        task_space_grid(rr_arm(), "isotropy", 1)
+    with pytest.raises(ManipError):
+        joint_space_grid(rrr_arm(), "isotropy", 1)
+    with pytest.raises(ManipError):
+        task_space_grid(rr_arm(), "not_a_metric", 11)
+
+
+# ---------------------------------------------------------------------- extrema
+@pytest.mark.parametrize("metric", ["isotropy", "yoshikawa", "sigma_min"])
+def test_metric_extrema_joint_and_task_coordinates_agree_on_rr_grid(metric):
+    arm = rr_arm()
+    grid = task_space_grid(arm, metric, 61)
+    metric_of = metric_function(metric)
+    for extremum in metric_extrema(grid.values, grid.points, grid.q):
+        np.testing.assert_allclose(arm.forward_kinematics(extremum.q), extremum.x, atol=1e-9)
+        assert float(metric_of(arm.jacobian(extremum.q))) == pytest.approx(extremum.value)
+    low, high = metric_extrema(grid.values, grid.points, grid.q)
+    assert low.value == np.nanmin(grid.values) and high.value == np.nanmax(grid.values)
+
+
+def test_metric_extrema_on_rrr_joint_grid_are_consistent():
+    arm = rrr_arm()
+    grid = joint_space_grid(arm, "yoshikawa", 10)
+    low, high = metric_extrema(grid.values, grid.points, grid.q)
+    for extremum in (low, high):
+        np.testing.assert_allclose(arm.forward_kinematics(extremum.q), extremum.x, atol=1e-12)
+        sigma = np.linalg.svd(arm.jacobian(extremum.q), compute_uv=False)
+        assert sigma[0] * sigma[1] == pytest.approx(extremum.value, abs=1e-12)
+    assert low.value == pytest.approx(0.0, abs=1e-12)  # q = (-pi, -pi, -pi) is stretched
+
+
+def test_metric_extrema_ignores_nan_and_counts_inf_as_largest():
+    values = np.array([[np.nan, 2.0], [np.inf, -1.0]])
+    points = np.arange(8.0).reshape(2, 2, 2)
+    q = np.arange(12.0).reshape(2, 2, 3)
+    low, high = metric_extrema(values, points, q)
+    assert low.value == -1.0 and high.value == np.inf
+    np.testing.assert_array_equal(low.x, [6.0, 7.0])
+    np.testing.assert_array_equal(low.q, [9.0, 10.0, 11.0])
+    np.testing.assert_array_equal(high.x, [4.0, 5.0])
+    np.testing.assert_array_equal(high.q, [6.0, 7.0, 8.0])
+    with pytest.raises(ManipError):
+        metric_extrema(np.full((2, 2), np.nan), points, q)
+
+
+def test_condition_number_extremum_on_task_grid_is_inf_at_boundary():
+    grid = task_space_grid(rr_arm(), "condition", 41)  # nodes on radius 5 (e.g. (5, 0))
+    low, high = metric_extrema(grid.values, grid.points, grid.q)
+    assert high.value == np.inf and low.value >= 1.0
+    radius = np.linalg.norm(high.x)
+    assert min(abs(radius - 1.0), abs(radius - 5.0)) < 1e-9  # on the inner or outer boundary
+
+
+# ---------------------------------------------------------------------- joint-space grid
+def test_joint_space_grid_for_rrr_covers_limits_without_duplicate_endpoint():
+    arm = rrr_arm()
+    resolution = 8
+    grid = joint_space_grid(arm, "isotropy", resolution)
+    assert grid.q.shape == (resolution**3, 3) and grid.points.shape == (resolution**3, 2)
+    assert grid.values.shape == (resolution**3,) and grid.metric == "isotropy"
+    expected_axis = -PI + 2 * PI * np.arange(resolution) / resolution
+    for j in range(3):
+        np.testing.assert_allclose(np.unique(grid.q[:, j]), expected_axis, atol=1e-12)
+    assert len(np.unique(grid.q, axis=0)) == resolution**3
+    phi = np.cumsum(grid.q, axis=-1)
+    np.testing.assert_allclose(
+        grid.points, np.stack([np.cos(phi).sum(-1), np.sin(phi).sum(-1)], -1), atol=1e-12
+    )
+    sigma = np.linalg.svd(arm.jacobian(grid.q), compute_uv=False)
+    np.testing.assert_allclose(grid.values, sigma[:, 1] / sigma[:, 0], atol=1e-10)
+
+
+def test_joint_space_grid_includes_prismatic_endpoints_and_rr_yoshikawa_peak():
+    grid = joint_space_grid(rp_arm(), "yoshikawa", 5)
+    np.testing.assert_allclose(np.unique(grid.q[:, 1]), [0.5, 0.75, 1.0, 1.25, 1.5])
+    np.testing.assert_allclose(grid.values, grid.q[:, 1], atol=1e-12)
+    rr = joint_space_grid(rr_arm(), "yoshikawa", 16)  # q2 = -pi/2 is a node
+    assert rr.values.max() == pytest.approx(6.0, abs=1e-12)
+
+
+# ---------------------------------------------------------------------- binning
+def test_bin_to_task_grid_reduces_to_nearest_node_by_hand():
+    x_axis, y_axis = np.array([0.0, 1.0, 2.0]), np.array([0.0, 1.0])
+    points = np.array([[0.1, 0.1], [0.2, -0.2], [1.9, 1.2], [5.0, 5.0], [-0.7, 0.0], [1.0, 0.6]])
+    values = np.array([1.0, 3.0, 5.0, 100.0, 200.0, 7.0])
+    best = bin_to_task_grid(points, values, x_axis, y_axis, reduce="max")
+    worst = bin_to_task_grid(points, values, x_axis, y_axis, reduce="min")
+    nan = np.nan
+    np.testing.assert_array_equal(best, [[3.0, nan, nan], [nan, 7.0, 5.0]])
+    np.testing.assert_array_equal(worst, [[1.0, nan, nan], [nan, 7.0, 5.0]])
+
+
+def test_bin_to_task_grid_matches_brute_force_on_rrr_joint_grid():
+    arm = rrr_arm()
+    grid = joint_space_grid(arm, "yoshikawa", 9)
+    x_axis = y_axis = np.linspace(-3, 3, 13)
+    binned = bin_to_task_grid(grid.points, grid.values, x_axis, y_axis, reduce="max")
+    assert binned.shape == (13, 13)
+    expected = np.full((13, 13), np.nan)
+    for point, value in zip(grid.points, grid.values, strict=True):
+        column = np.argmin(np.abs(x_axis - point[0]))
+        row = np.argmin(np.abs(y_axis - point[1]))
+        expected[row, column] = np.fmax(expected[row, column], value)
+    np.testing.assert_allclose(binned, expected, atol=1e-12)
+    # Each landed cell holds a value that some configuration reaching it attains.
+    assert np.nanmax(binned) == pytest.approx(grid.values.max())
+
+
+# ---------------------------------------------------------------------- ellipses
+def ellipse_configurations():
+    rng = np.random.default_rng(5)
+    q = rng.uniform(-PI, PI, (40, 2))
+    return q[np.abs(np.sin(q[:, 1])) > 0.2]  # away from singular (degenerate) ellipses
+
+
+@pytest.mark.parametrize("arm_factory", [rr_arm, rrr_arm], ids=["RR", "RRR"])
+def test_ellipse_semi_axes_are_singular_values_along_left_singular_vectors(arm_factory):
+    arm = arm_factory()
+    q = np.random.default_rng(6).uniform(-PI, PI, (30, arm.dof))
+    scale = 0.25
+    ellipses = manipulability_ellipses(arm, q, scale=scale)
+    jacobian = arm.jacobian(q)
+    u, sigma, _ = np.linalg.svd(jacobian)
+    keep = sigma[:, 1] / sigma[:, 0] < 0.99  # orientation is undefined for a circle
+    np.testing.assert_allclose(ellipses.semi_axes, sigma, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(
+        np.linalg.norm(ellipses.axes, axis=-1), scale * sigma, rtol=1e-10, atol=1e-12
+    )
+    dot = np.einsum("ni,ni->n", ellipses.axes[:, 0], ellipses.axes[:, 1])
+    np.testing.assert_allclose(dot, 0.0, atol=1e-12)
+    for k in range(2):
+        direction = ellipses.axes[:, k] / np.linalg.norm(ellipses.axes[:, k], axis=-1)[:, None]
+        alignment = np.abs(np.einsum("ni,ni->n", direction, u[:, :, k]))
+        np.testing.assert_allclose(alignment[keep], 1.0, atol=1e-9)
+    np.testing.assert_allclose(ellipses.centers, arm.forward_kinematics(q), atol=1e-14)
+    np.testing.assert_array_equal(ellipses.q, q)
+    assert ellipses.scale == scale
+
+
+def test_ellipse_orientation_is_angle_of_first_left_singular_vector_mod_pi():
+    arm = rr_arm()
+    q = ellipse_configurations()
+    u, _, _ = np.linalg.svd(arm.jacobian(q))
+    expected = np.arctan2(u[:, 1, 0], u[:, 0, 0])
+    difference = np.mod(ellipse_orientation(arm.jacobian(q)) - expected + PI / 2, PI) - PI / 2
+    np.testing.assert_allclose(difference, 0.0, atol=1e-9)
+
+
+def test_ellipse_outlines_satisfy_ellipse_equation_and_are_closed():
+    arm = rr_arm()
+    q = ellipse_configurations()
+    scale = 0.1
+    ellipses = manipulability_ellipses(arm, q, scale=scale, num_points=50)
+    assert ellipses.outlines.shape == (len(q), 50, 2)
+    np.testing.assert_allclose(ellipses.outlines[:, 0], ellipses.outlines[:, -1], atol=1e-12)
+    u, sigma, _ = np.linalg.svd(arm.jacobian(q))
+    offsets = ellipses.outlines - ellipses.centers[:, None, :]
+    coordinates = np.einsum("nij,nki->nkj", u, offsets)  # components along u1, u2
+    radius = np.sum((coordinates / (scale * sigma[:, None, :])) ** 2, axis=-1)
+    np.testing.assert_allclose(radius, 1.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("arm_factory", [rr_arm, rrr_arm], ids=["RR", "RRR"])
+def test_ellipse_is_image_of_unit_joint_speeds(arm_factory):
+    # {J qdot : |qdot| <= 1}: with A = [axes0 axes1] / scale, |A^-1 J u| <= 1 for unit u,
+    # with equality everywhere for a square J and at the first right singular vector for n > 2.
+    arm = arm_factory()
+    q = np.random.default_rng(7).uniform(-PI, PI, (20, arm.dof))
+    q = q[np.abs(np.sin(q[:, -1])) > 0.2]
+    scale = 0.2
+    ellipses = manipulability_ellipses(arm, q, scale=scale)
+    frame = np.swapaxes(ellipses.axes, -1, -2) / scale  # columns: the semi-axis vectors
+    rng = np.random.default_rng(8)
+    unit = rng.normal(size=(len(q), 200, arm.dof))
+    unit /= np.linalg.norm(unit, axis=-1, keepdims=True)
+    velocities = np.einsum("nij,nkj->nki", arm.jacobian(q), unit)
+    norms = np.linalg.norm(np.linalg.solve(frame[:, None], velocities[..., None])[..., 0], axis=-1)
+    if arm.dof == 2:
+        np.testing.assert_allclose(norms, 1.0, atol=1e-9)
+    else:
+        assert norms.max() <= 1.0 + 1e-9
+        _, _, vt = np.linalg.svd(arm.jacobian(q))
+        best = np.einsum("nij,nj->ni", arm.jacobian(q), vt[:, 0])
+        best_norm = np.linalg.norm(np.linalg.solve(frame, best[..., None])[..., 0], axis=-1)
+        np.testing.assert_allclose(best_norm, 1.0, atol=1e-9)
+
+
+def test_ellipse_scale_multiplies_axes_and_outline_offsets_only():
+    arm = rr_arm()
+    q = ellipse_configurations()[:5]
+    unit = manipulability_ellipses(arm, q, scale=1.0)
+    small = manipulability_ellipses(arm, q, scale=0.1)
+    default = manipulability_ellipses(arm, q)
+    assert default.scale == pytest.approx(1.0 / 15.0)
+    np.testing.assert_allclose(small.semi_axes, unit.semi_axes)
+    np.testing.assert_allclose(small.axes, 0.1 * unit.axes, atol=1e-14)
+    np.testing.assert_allclose(
+        small.outlines - small.centers[:, None],
+        0.1 * (unit.outlines - unit.centers[:, None]),
+        atol=1e-13,
+    )
+    np.testing.assert_allclose(default.axes, unit.axes / 15.0, atol=1e-14)
+
+
+def test_ellipse_at_singular_configuration_degenerates_to_a_finite_segment():
+    arm = rr_arm()
+    ellipses = manipulability_ellipses(arm, np.array([[0.3, 0.0], [0.3, PI]]), scale=1.0)
+    np.testing.assert_array_equal(ellipses.semi_axes[:, 1], 0.0)
+    np.testing.assert_array_equal(ellipses.axes[:, 1], 0.0)
+    assert np.isfinite(ellipses.outlines).all()
