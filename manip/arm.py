@@ -332,8 +332,9 @@ class Arm:
             q_initial: starting configurations, broadcast against ``(..., n)``.
 
         Returns:
-            ``q: (..., n)`` and ``converged: (...)`` (position error below ``tolerance`` times
-            the reach, joints inside their limits).
+            ``q: (..., n)`` and ``converged: (...)`` (position error at most ``tolerance`` times
+            the reach, joints inside their limits). A target outside the workspace never
+            converges: the iteration stops at the nearest configuration.
         """
         x = np.asarray(x, dtype=float)
         q = np.array(np.broadcast_to(q_initial, (*x.shape[:-1], self.dof)), dtype=float)
@@ -345,7 +346,7 @@ class Arm:
             q = q + damped_pseudoinverse_apply(self.jacobian(q), error, damping * scale)
         q = np.where(self.is_revolute, wrap_angle(q), q)
         error = np.linalg.norm(x - self.forward_kinematics(q), axis=-1)
-        return q, (error < np.sqrt(tolerance) * scale) & self.within_limits(q)
+        return q, (error <= tolerance * scale) & self.within_limits(q)
 
 
 def _limit_grid(arm: Arm, points_per_joint: int) -> np.ndarray:

@@ -71,16 +71,24 @@ def joint_reference(
 ) -> Reference:
     """Desired motion at time ``t`` for ``count`` rollouts, including ``q_d`` and ``q̇_d``.
 
-    ``q_d`` is the closed-form IK of ``x_d(t)`` on the given elbow branch and
-    ``q̇_d = J(q_d)⁻¹ ẋ_d`` (damped where ``J`` is near-singular).
+    ``q_d`` is the closed-form IK of ``x_d(t)`` on the given elbow branch. Its rate is
+    ``q̇_d = J(q_d)⁻¹ ẋ_d`` where ``J(q_d)`` is regular; where ``σ_min < tolerance`` that inverse
+    is meaningless (on the inner boundary, say, the IK still moves smoothly while ``J`` is
+    singular), so there ``q̇_d`` is the central difference of the IK along the path.
     """
     x_desired = trajectory.position(np.asarray(t))  # (2,)
     xdot_desired = trajectory.velocity(np.asarray(t))  # (2,)
     q_desired, _ = arm.inverse_kinematics(x_desired, elbow=elbow)  # type: ignore[arg-type]
     jacobian = arm.jacobian(q_desired)
-    sigma_min = singular_values(jacobian)[..., 1]
-    damping = tolerance if sigma_min < tolerance else 0.0
-    qdot_desired = damped_pseudoinverse_apply(jacobian, xdot_desired, damping)
+    if singular_values(jacobian)[..., 1] >= tolerance:
+        qdot_desired = damped_pseudoinverse_apply(jacobian, xdot_desired, 0.0)
+    else:
+        step = 1e-6 * trajectory.period
+        q_after, _ = arm.inverse_kinematics(trajectory.position(np.asarray(t + step)), elbow=elbow)  # type: ignore[arg-type]
+        q_before, _ = arm.inverse_kinematics(trajectory.position(np.asarray(t - step)), elbow=elbow)  # type: ignore[arg-type]
+        change = q_after - q_before
+        change = np.where(arm.is_revolute, wrap_angle(change), change)
+        qdot_desired = change / (2.0 * step)
     return Reference(
         np.broadcast_to(x_desired, (count, 2)),
         np.broadcast_to(xdot_desired, (count, 2)),

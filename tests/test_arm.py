@@ -404,12 +404,6 @@ def test_numeric_ik_agrees_with_closed_form_on_rr():
     np.testing.assert_allclose(q_numeric, q_closed, atol=1e-8)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG (reported): inverse_kinematics_numeric flags convergence at error < "
-    "sqrt(tolerance) * reach (3e-5 here), not tolerance * reach as documented, so a target "
-    "2e-5 beyond the reach counts as converged",
-)
 def test_numeric_ik_does_not_report_a_target_just_beyond_reach_as_converged():
     arm = rrr_arm()
     _, converged = arm.inverse_kinematics_numeric(np.array([[3.0 + 2e-5, 0.0]]), np.full(3, 0.5))

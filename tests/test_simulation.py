@@ -496,8 +496,14 @@ def test_paths_through_singularities_stay_finite_and_are_flagged(name, integrato
     with np.errstate(all="raise"):  # no overflow, no 0/0 on the way
         rollouts = simulate(arm, path, controller, q0, 0.01, 2.0, integrator)
     assert_all_finite(rollouts)
-    assert rollouts.near_singular.any() and rollouts.singular.any()
-    assert rollouts.sigma_min.min() < controller.singular_tolerance
+    assert rollouts.singular.any()
+    if not isinstance(controller, JointSpace):
+        # The joint-space loop never inverts J(q): its flag here is the speed jump where the
+        # IK flips branch at the origin, and the lagging arm need not come within tolerance.
+        assert rollouts.near_singular.any()
+        assert rollouts.sigma_min.min() < controller.singular_tolerance
+    else:
+        assert rollouts.speed_jump.any()
     np.testing.assert_array_equal(rollouts.status, ["singular"])
     np.testing.assert_array_equal(rollouts.diverged_at, [-1])
 
@@ -566,3 +572,18 @@ def test_configurations_reaching_returns_distinct_solutions_on_the_target():
         configurations_reaching(rr_arm(), np.array([6.0, 0.0]), 1, np.random.default_rng(0))
     with pytest.raises(ManipError):
         configurations_reaching(arm, np.array([3.5, 0.0]), 2, np.random.default_rng(0))
+
+
+def test_joint_space_tracks_a_path_along_the_singular_inner_boundary():
+    # On r = 1 the RR arm (3, 2) is folded (q2 = pi) and J is singular, yet the IK moves
+    # smoothly: the feedforward must follow the IK, not the min-norm inverse of J.
+    result = simulate(
+        rr_arm(),
+        circle((0.0, 0.0), 1.0, period=4.0),
+        JointSpace(gain=5.0),
+        np.array([[0.0, np.pi]]),
+        0.01,
+        4.0,
+        "rk4",
+    )
+    assert result.error_norm.max() < 1e-8
