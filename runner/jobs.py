@@ -230,6 +230,11 @@ def _workspace(cfg: DictConfig, job: Job, rec):
         **_extremum_columns("argmin", low),
         **_extremum_columns("argmax", high),
         "ellipses": len(ellipses.centers),
+        # The heat map's extent, so that a sweep view can rebuild it from grid.parquet.
+        "grid_x_min": float(x_axis[0]),
+        "grid_x_max": float(x_axis[-1]),
+        "grid_y_min": float(y_axis[0]),
+        "grid_y_max": float(y_axis[-1]),
     }
     blueprint = recording.workspace_blueprint(
         metric,

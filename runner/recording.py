@@ -229,8 +229,12 @@ def log_heatmap(
     *,
     value_range: tuple[float, float] | None = None,
     colormap: str = "Viridis",
+    root: str = WORKSPACE_ROOT,
 ) -> None:
     """A metric sampled on a grid as a colour-mapped image placed in world coordinates.
+
+    The image goes to ``<root>/world/heatmap`` (``root`` is a view origin: ``workspace`` in a
+    job's recording, one per job in a sweep's).
 
     ``values`` is ``(ny, nx)``; sample ``(i, j)`` is at ``x = x_range[0] + j dx``,
     ``y = y_range[0] + i dy`` with ``dx = (x_range[1] - x_range[0]) / (nx - 1)`` (the grid of
@@ -264,9 +268,10 @@ def log_heatmap(
     if not hi > lo:
         lo, hi = lo - 0.5, hi + 0.5
 
-    _log_y_up(rec, WORKSPACE_WORLD)
+    world = f"{root}/world"
+    _log_y_up(rec, world)
     rec.log(
-        HEATMAP_ENTITY,
+        f"{world}/heatmap",
         # Image space: pixel (row i, col j) covers [j, j + 1] x [i, i + 1].
         rr.Transform3D(translation=[x0 - 0.5 * dx, y0 - 0.5 * dy, 0.0], scale=[dx, dy, 1.0]),
         rr.DepthImage(
@@ -290,7 +295,7 @@ def log_heatmap(
         mask = np.zeros((ny, nx, 4), dtype=np.uint8)  # (ny, nx, RGBA), transparent
         mask[~finite] = [*NO_DATA_COLOR, 255]
         rec.log(
-            NO_DATA_ENTITY,
+            f"{world}/heatmap/no_data",
             rr.Image(
                 mask,
                 color_model="RGBA",
@@ -604,17 +609,19 @@ def log_time_series(
 # ---------------------------------------------------------------------------------------------
 
 
-def workspace_blueprint(
+def workspace_view(
     metric_name: str,
     *,
+    root: str = WORKSPACE_ROOT,
+    name: str | None = None,
     x_range: tuple[float, float] | None = None,
     y_range: tuple[float, float] | None = None,
-) -> rrb.Blueprint:
-    """One y-up 2D view of ``workspace`` (heat map, boundary, ellipses, arms, markers).
+) -> rrb.Spatial2DView:
+    """A y-up 2D view of ``root`` (heat map, boundary, ellipses, arms, markers).
 
     The background is :data:`NO_DATA_COLOR`, so heat-map cells without data look blank.
     ``x_range``/``y_range`` (world coordinates), when both given, set the initial visible
-    bounds. Side panels start collapsed: a workspace recording has no timeline to scrub.
+    bounds.
     """
     bounds = None
     if x_range is not None and y_range is not None:
@@ -623,15 +630,26 @@ def workspace_blueprint(
             x_range=(float(x_range[0]), float(x_range[1])),
             y_range=(-float(y_range[1]), -float(y_range[0])),
         )
-    view = rrb.Spatial2DView(
-        origin=WORKSPACE_ROOT,
-        contents=f"{WORKSPACE_ROOT}/**",
-        name=f"{metric_name} over the workspace",
+    return rrb.Spatial2DView(
+        origin=root,
+        contents=f"{root}/**",
+        name=name or f"{metric_name} over the workspace",
         background=rrb.Background(kind="SolidColor", color=NO_DATA_COLOR),
         visual_bounds=bounds,
         # Hovering the heat map reports the DepthImage's value, not the mask's pixel.
-        overrides={NO_DATA_ENTITY: rrb.EntityBehavior(interactive=False)},
+        overrides={f"{root}/world/heatmap/no_data": rrb.EntityBehavior(interactive=False)},
     )
+
+
+def workspace_blueprint(
+    metric_name: str,
+    *,
+    x_range: tuple[float, float] | None = None,
+    y_range: tuple[float, float] | None = None,
+) -> rrb.Blueprint:
+    """The workspace job's layout: one :func:`workspace_view`, side panels collapsed (a
+    workspace recording has no timeline to scrub)."""
+    view = workspace_view(metric_name, x_range=x_range, y_range=y_range)
     return rrb.Blueprint(
         view,
         rrb.BlueprintPanel(state="collapsed"),

@@ -9,8 +9,10 @@ ends; jobs never raise into Hydra (they record their failure instead), so
 
 from __future__ import annotations
 
+import argparse
 import json
 import logging
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -78,10 +80,37 @@ def _job_number(job_dir: Path) -> int | None:
 
 
 def write_sweep_table(sweep_dir: Path) -> pd.DataFrame:
-    """Collect the sweep and write ``summary.parquet`` in the sweep directory."""
+    """Collect the sweep; write ``summary.parquet`` and ``sweep.rrd`` in the sweep directory."""
     table = collect(sweep_dir)
     write_parquet(table, sweep_dir / SUMMARY)
+    # Imported here: the sweep recording needs rerun, the table does not.
+    from runner.sweep_view import write_sweep_recording
+
+    write_sweep_recording(sweep_dir, table)
     return table
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``manip-sweep DIR``: rebuild a sweep's table and ``sweep.rrd`` from its job directories.
+
+    For a sweep that was interrupted, or whose jobs finished on other machines.
+    """
+    parser = argparse.ArgumentParser(
+        prog="manip-sweep",
+        description="Rebuild summary.parquet and sweep.rrd of a manip-run sweep directory.",
+    )
+    parser.add_argument("sweep_dir", type=Path, help="the sweep directory (hydra.sweep.dir)")
+    args = parser.parse_args(argv)
+    sweep_dir: Path = args.sweep_dir
+    if not sweep_dir.is_dir() or not job_directories(sweep_dir):
+        print(
+            f"manip-sweep: error: {sweep_dir}: not a sweep directory (no job directories)",
+            file=sys.stderr,
+        )
+        raise SystemExit(2)
+    table = write_sweep_table(sweep_dir)
+    failed = table.loc[table["status"].isin(FAILED_STATUSES), "job_dir"].nunique()
+    print(f"{sweep_dir / SUMMARY}: {table['job_dir'].nunique()} jobs, {failed} failed or missing")
 
 
 class SweepTableCallback(Callback):

@@ -1,0 +1,92 @@
+"""The same sweep through the sequential, joblib and submitit-local launchers gives the same
+tables, value for value; each writes sweep.rrd; manip-sweep rebuilds both from disk."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from rerun.chunk import RrdReader
+
+ROOT = Path(__file__).resolve().parent.parent
+SWEEP = ["task=workspace,tracking", "grid.resolution=21", "sim.duration=0.5", "sim.rollouts=2"]
+# Columns that legitimately differ between runs of the same config.
+VOLATILE = ["wall_time_s"]
+
+
+def sweep(directory: Path, *extra: str) -> pd.DataFrame:
+    done = subprocess.run(
+        [sys.executable, "-m", "runner", "-m", *SWEEP, *extra, f"hydra.sweep.dir={directory}"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    return pd.read_parquet(directory / "summary.parquet")
+
+
+@pytest.fixture(scope="module")
+def sequential(tmp_path_factory) -> Path:
+    directory = tmp_path_factory.mktemp("sequential")
+    sweep(directory)
+    return directory
+
+
+def assert_same_results(left: Path, right: Path) -> None:
+    a = pd.read_parquet(left / "summary.parquet").drop(columns=VOLATILE)
+    b = pd.read_parquet(right / "summary.parquet").drop(columns=VOLATILE)
+    pd.testing.assert_frame_equal(a, b)
+    for job, table in [("0", "grid.parquet"), ("1", "timeseries.parquet")]:
+        pd.testing.assert_frame_equal(
+            pd.read_parquet(left / job / table), pd.read_parquet(right / job / table)
+        )
+
+
+@pytest.mark.parametrize("launcher", ["parallel", "local"])
+def test_launchers_give_the_sequential_tables(sequential, tmp_path, launcher):
+    sweep(tmp_path, f"hydra/launcher={launcher}")
+    assert_same_results(sequential, tmp_path)
+    assert (tmp_path / "sweep.rrd").exists()
+
+
+def test_same_config_and_seed_give_identical_values_run_after_run(sequential, tmp_path):
+    sweep(tmp_path)
+    assert_same_results(sequential, tmp_path)
+
+
+def test_sweep_recording_shows_every_job(sequential):
+    entities = {str(chunk.entity_path) for chunk in RrdReader(sequential / "sweep.rrd").stream()}
+    assert any(e.startswith("/workspace/") and e.endswith("/world/heatmap") for e in entities)
+    assert any(e.startswith("/tracking_error/") for e in entities)
+    assert len(RrdReader(sequential / "sweep.rrd").blueprints()) == 1
+
+
+def test_manip_sweep_rebuilds_table_and_recording(sequential, tmp_path):
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(sequential, copy)
+    (copy / "summary.parquet").unlink()
+    (copy / "sweep.rrd").unlink()
+    done = subprocess.run(
+        [sys.executable, "-c", "from runner.sweep import main; main()", str(copy)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(copy / "summary.parquet"), pd.read_parquet(sequential / "summary.parquet")
+    )
+    assert (copy / "sweep.rrd").exists()
+    missing = subprocess.run(
+        [sys.executable, "-c", "from runner.sweep import main; main()", str(tmp_path / "nope")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert missing.returncode == 2 and "not a sweep directory" in missing.stderr
