@@ -69,6 +69,7 @@ class Arm:
     angle_convention: AngleConvention = "relative"
     name: str = ""
     _to_relative: np.ndarray = field(init=False, repr=False, compare=False)
+    _restricting: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         joints = str(self.joints).upper()
@@ -109,6 +110,11 @@ class Arm:
         object.__setattr__(self, "lengths", lengths)
         object.__setattr__(self, "limits", limits)
         object.__setattr__(self, "_to_relative", self._coordinate_map())
+        restricting = [
+            joint == "P" or hi - lo < 2.0 * np.pi - 1e-12
+            for joint, (lo, hi) in zip(joints, limits, strict=True)
+        ]
+        object.__setattr__(self, "_restricting", np.array(restricting))
 
     # ------------------------------------------------------------------ structure
     @property
@@ -188,25 +194,51 @@ class Arm:
         ``J_abs = J T`` (chain rule through ``q = T θ``).
         """
         directions, segment_lengths = self._segments(q)
-        cos, sin = np.cos(directions), np.sin(directions)
-        # Sum of segments i >= j: reverse cumulative sum along the chain.
-        tail_x = np.flip(np.cumsum(np.flip(segment_lengths * cos, -1), -1), -1)
-        tail_y = np.flip(np.cumsum(np.flip(segment_lengths * sin, -1), -1), -1)
-        revolute = self.is_revolute
-        column_x = np.where(revolute, -tail_y, cos)
-        column_y = np.where(revolute, tail_x, sin)
-        jacobian = np.stack([column_x, column_y], axis=-2)  # (..., 2, n)
+        return self._jacobian_from_segments(np.cos(directions), np.sin(directions), segment_lengths)
+
+    def _jacobian_from_segments(
+        self, cos: np.ndarray, sin: np.ndarray, segment_lengths: np.ndarray
+    ) -> np.ndarray:
+        """The Jacobian from each segment's direction cosines ``(..., n)`` and lengths.
+
+        Shared by :meth:`jacobian` (directions by trigonometry) and the closed-form IK (which
+        has them algebraically, without evaluating a sine).
+        """
+        shape = cos.shape[:-1]
+        jacobian = np.empty((*shape, 2, self.dof))  # (..., 2, n)
+        tail_x = np.zeros(shape)
+        tail_y = np.zeros(shape)
+        # A loop over the joints (a handful), accumulating the chain beyond each one.
+        for j in reversed(range(self.dof)):
+            length = segment_lengths[..., j]
+            tail_x = tail_x + length * cos[..., j]
+            tail_y = tail_y + length * sin[..., j]
+            if self.joints[j] == "R":
+                jacobian[..., 0, j] = -tail_y
+                jacobian[..., 1, j] = tail_x
+            else:
+                jacobian[..., 0, j] = cos[..., j]
+                jacobian[..., 1, j] = sin[..., j]
         if self.angle_convention == "absolute":
-            jacobian = jacobian @ self._to_relative
+            # One (N·2, n) @ (n, n) product instead of N tiny ones.
+            jacobian = (jacobian.reshape(-1, self.dof) @ self._to_relative).reshape(jacobian.shape)
         return jacobian
 
     def within_limits(self, q: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
-        """``(..., n) -> (...)``: every coordinate inside its limits (revolute ones wrapped)."""
+        """``(..., n) -> (...)``: every coordinate inside its limits (revolute ones wrapped).
+
+        Revolute joints with full-turn limits restrict nothing and are not checked.
+        """
         q = np.asarray(q, dtype=float)
-        wrapped = np.where(self.is_revolute, wrap_angle(q), q)
-        span = self.upper - self.lower
-        slack = tolerance * np.where(np.isfinite(span), np.maximum(span, 1.0), 1.0)
-        return np.all((wrapped >= self.lower - slack) & (wrapped <= self.upper + slack), axis=-1)
+        restricting = np.flatnonzero(self._restricting)
+        inside = np.ones(q.shape[:-1], dtype=bool)
+        for j in restricting:  # the few joints whose limits matter
+            value = wrap_angle(q[..., j]) if self.joints[j] == "R" else q[..., j]
+            lower, upper = self.limits[j]
+            span = upper - lower
+            slack = tolerance * (max(span, 1.0) if np.isfinite(span) else 1.0)
+            inside &= (value >= lower - slack) & (value <= upper + slack)
+        return inside
 
     # ------------------------------------------------------------------ reach
     @property
@@ -256,6 +288,25 @@ class Arm:
             (for unreachable points: the nearest boundary solution), and ``reachable: (...)``,
             True where ``x`` is reached with every joint inside its limits.
         """
+        q, reachable, _ = self._closed_form_ik(x, elbow, tolerance)
+        return q, reachable
+
+    def inverse_kinematics_with_jacobian(
+        self, x: np.ndarray, elbow: Elbow = "up", tolerance: float = 1e-9
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`inverse_kinematics` and the Jacobian at the solution, ``(..., 2, n)``.
+
+        Equal to ``jacobian(q)`` but cheaper: the IK already has every link's direction
+        cosines algebraically, so no sine or cosine is evaluated again (what dominates a
+        workspace grid).
+        """
+        q, reachable, (cos, sin, segment_lengths) = self._closed_form_ik(x, elbow, tolerance)
+        return q, reachable, self._jacobian_from_segments(cos, sin, segment_lengths)
+
+    def _closed_form_ik(
+        self, x: np.ndarray, elbow: str, tolerance: float
+    ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """``q``, ``reachable`` and the segments' ``(cos φ, sin φ, s)``, each ``(..., n)``."""
         if self.dof != 2:
             raise InvalidArmError(
                 f"closed-form IK needs a 2-DOF arm, {self.joints!r} has {self.dof} joints; "
@@ -267,6 +318,7 @@ class Arm:
         px, py = x[..., 0], x[..., 1]
         a1, a2 = self.lengths
         sign = -1.0 if elbow == "up" else 1.0
+        segments = None  # (cos, sin, lengths) when known algebraically
         if self.joints == "RR" and a1 * a2 == 0.0:  # a zero link (or an underflow)
             # A zero-length link leaves one link of length a1 + a2: only the circle of that
             # radius is reachable, and the joint of the zero link is free (taken as 0).
@@ -278,44 +330,87 @@ class Arm:
             q_relative = np.stack([wrap_angle(pair[0]), wrap_angle(pair[1])], axis=-1)
         elif self.joints == "RR":
             r_sq = px * px + py * py
-            cos_q2 = (r_sq - a1 * a1 - a2 * a2) / (2.0 * a1 * a2)
+            cos_q2 = np.clip((r_sq - a1 * a1 - a2 * a2) / (2.0 * a1 * a2), -1.0, 1.0)
             # Reachability on the radius, not on cos q2: for a very short link the division
             # above magnifies rounding in the numerator far beyond any fixed slack.
             radius = np.sqrt(r_sq)
             slack = tolerance * (a1 + a2)
             reachable = (radius >= abs(a1 - a2) - slack) & (radius <= a1 + a2 + slack)
-            q2 = sign * np.arccos(np.clip(cos_q2, -1.0, 1.0))
-            q1 = np.arctan2(py, px) - np.arctan2(a2 * np.sin(q2), a1 + a2 * np.cos(q2))
-            q_relative = np.stack([wrap_angle(q1), q2], axis=-1)
+            q2 = sign * np.arccos(cos_q2)
+            sin_q2 = sign * np.sqrt(1.0 - cos_q2 * cos_q2)
+            # q1 = atan2(y, x) − atan2(k2, k1) as one atan2 of the rotated target: the
+            # (unnormalised) cosine and sine of q1 are u and v.
+            k1 = a1 + a2 * cos_q2
+            k2 = a2 * sin_q2
+            u = k1 * px + k2 * py
+            v = k1 * py - k2 * px
+            q1 = np.arctan2(v, u)
+            norm = np.sqrt(u * u + v * v)
+            degenerate = norm == 0.0  # the target is the base (a1 = a2): q1 is free, 0
+            norm = np.where(degenerate, 1.0, norm)
+            cos_q1 = np.where(degenerate, 1.0, u / norm)
+            sin_q1 = v / norm
+            cos_q12 = cos_q1 * cos_q2 - sin_q1 * sin_q2
+            sin_q12 = sin_q1 * cos_q2 + cos_q1 * sin_q2
+            segments = (
+                np.stack([cos_q1, cos_q12], axis=-1),
+                np.stack([sin_q1, sin_q12], axis=-1),
+                np.asarray(self.lengths),
+            )
+            # arccos gives q2 in [−π, π]; the convention is (−π, π].
+            q_relative = np.stack([q1, np.where(q2 == -np.pi, np.pi, q2)], axis=-1)
         elif self.joints == "RP":
             radius = np.hypot(px, py)
             bearing = np.arctan2(py, px)
+            safe = np.where(radius == 0.0, 1.0, radius)
+            cos_q1 = np.where(radius == 0.0, 1.0, px / safe)
+            sin_q1 = py / safe
             if elbow == "up":
                 q1, d = bearing, radius - a1 - a2
             else:
-                q1, d = bearing + np.pi, -radius - a1 - a2
-            q_relative = np.stack([wrap_angle(q1), d], axis=-1)
+                q1, d = wrap_angle(bearing + np.pi), -radius - a1 - a2
+                cos_q1, sin_q1 = -cos_q1, -sin_q1
+            q_relative = np.stack([q1, d], axis=-1)
             reachable = np.ones(px.shape, dtype=bool)
+            segments = (
+                np.stack([cos_q1, cos_q1], axis=-1),
+                np.stack([sin_q1, sin_q1], axis=-1),
+                np.stack([np.full_like(d, a1), a2 + d], axis=-1),
+            )
         elif self.joints == "PR" and a2 == 0.0:
             # No last link: the slider's line y = 0 is the workspace; the free joint is 0.
             reachable = np.abs(py) <= tolerance * max(self.reach, 1.0)
             q_relative = np.stack([px - a1, np.zeros_like(px)], axis=-1)
         elif self.joints == "PR":
-            sin_phi = py / a2
-            reachable = np.abs(sin_phi) <= 1.0 + tolerance
-            phi = np.arcsin(np.clip(sin_phi, -1.0, 1.0))
+            sin_phi = np.clip(py / a2, -1.0, 1.0)
+            reachable = np.abs(py / a2) <= 1.0 + tolerance
+            phi = np.arcsin(sin_phi)
+            cos_phi = np.sqrt(1.0 - sin_phi * sin_phi)
             if elbow == "down":
-                phi = np.pi - phi
-            d = px - a2 * np.cos(phi) - a1
-            q_relative = np.stack([d, wrap_angle(phi)], axis=-1)
+                phi = wrap_angle(np.pi - phi)
+                cos_phi = -cos_phi
+            d = px - a2 * cos_phi - a1
+            q_relative = np.stack([d, phi], axis=-1)
+            segments = (
+                np.stack([np.ones_like(d), cos_phi], axis=-1),
+                np.stack([np.zeros_like(d), sin_phi], axis=-1),
+                np.stack([a1 + d, np.full_like(d, a2)], axis=-1),
+            )
         else:
             raise InvalidArmError(
                 f"closed-form IK is implemented for RR, RP and PR arms, not {self.joints!r}"
             )
-        q = self.from_relative(q_relative)
-        q = np.where(self.is_revolute, wrap_angle(q), q)
-        reachable = reachable & self.within_limits(q)
-        return q, reachable
+        if self.angle_convention == "absolute":
+            q = self.from_relative(q_relative)
+            q = np.where(self.is_revolute, wrap_angle(q), q)
+        else:
+            q = q_relative
+        if self._restricting.any():
+            reachable = reachable & self.within_limits(q)
+        if segments is None:
+            directions, segment_lengths = self._segments(q)
+            segments = (np.cos(directions), np.sin(directions), segment_lengths)
+        return q, reachable, segments
 
     def inverse_kinematics_numeric(
         self,

@@ -25,15 +25,21 @@ def gram(jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def gram_determinant(jacobian: np.ndarray) -> np.ndarray:
     """``det(J Jᵀ)`` by the Cauchy–Binet formula, ``Σ_{i<j} (J₀ᵢ J₁ⱼ − J₀ⱼ J₁ᵢ)²``.
 
-    A sum of squares is never negative, unlike ``ac − b²`` computed in floating
-    point, so a singular Jacobian gives a determinant of zero or a tiny positive
-    number and never a negative one whose square root would be NaN.
+    A sum of squares is never negative, unlike ``ac − b²`` computed in floating point, so a
+    singular Jacobian gives a determinant of zero or a tiny positive number and never a
+    negative one whose square root would be NaN. For ``n = 2`` it is ``det(J)²``.
     """
-    row_x = jacobian[..., 0, :, None]  # (..., n, 1)
-    row_y = jacobian[..., 1, :, None]  # (..., n, 1)
-    minors = row_x * np.swapaxes(row_y, -1, -2) - row_y * np.swapaxes(row_x, -1, -2)  # (..., n, n)
-    # Each pair (i, j) appears twice (as ij and ji) with the same square.
-    return 0.5 * np.einsum("...ij,...ij->...", minors, minors)
+    n = jacobian.shape[-1]
+    determinant = np.zeros(jacobian.shape[:-2])
+    # A loop over the n(n−1)/2 pairs of columns (a handful), not over configurations.
+    for i in range(n):
+        for j in range(i + 1, n):
+            minor = (
+                jacobian[..., 0, i] * jacobian[..., 1, j]
+                - jacobian[..., 0, j] * jacobian[..., 1, i]
+            )
+            determinant = determinant + minor * minor
+    return determinant
 
 
 def gram_eigenvalues(jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -43,16 +49,23 @@ def gram_eigenvalues(jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     is taken as ``det / λ_max`` rather than ``(a + c)/2 − sqrt(...)``, which would lose all
     its digits near a singularity.
     """
-    a, b, c = gram(jacobian)
-    half_trace = 0.5 * (a + c)
-    radius = np.hypot(0.5 * (a - c), b)
-    lambda_max = half_trace + radius
-    determinant = gram_determinant(jacobian)
+    lambda_max, determinant = gram_max_and_determinant(jacobian)
     with np.errstate(divide="ignore", invalid="ignore"):
         lambda_min = np.where(lambda_max > 0.0, determinant / lambda_max, 0.0)
-    # det/λ_max can exceed λ_max by rounding when the two are equal (isotropic point).
-    lambda_min = np.minimum(lambda_min, lambda_max)
     return lambda_max, lambda_min
+
+
+def gram_max_and_determinant(jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``λ_max`` and ``det`` of ``J Jᵀ``, with ``det ≤ λ_max²`` (so ``λ_min ≤ λ_max``).
+
+    The clamp only acts at an isotropic point, where rounding can put ``det / λ_max`` a hair
+    above ``λ_max``.
+    """
+    a, b, c = gram(jacobian)
+    half_difference = 0.5 * (a - c)
+    lambda_max = 0.5 * (a + c) + np.sqrt(half_difference * half_difference + b * b)
+    determinant = np.minimum(gram_determinant(jacobian), lambda_max * lambda_max)
+    return lambda_max, determinant
 
 
 def solve_gram(

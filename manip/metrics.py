@@ -22,7 +22,7 @@ from typing import Literal
 import numpy as np
 
 from manip.errors import ManipError
-from manip.linalg import gram_eigenvalues
+from manip.linalg import gram_max_and_determinant
 
 MetricName = Literal["isotropy", "yoshikawa", "condition", "sigma_min"]
 
@@ -30,38 +30,55 @@ MetricName = Literal["isotropy", "yoshikawa", "condition", "sigma_min"]
 SINGULAR_FLOOR = 8.0 * np.finfo(float).eps
 
 
+def _snapped(jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``λ_max`` and ``det(J Jᵀ)``, the latter 0 where ``σ_min ≤ 8 ε σ_max``.
+
+    ``σ_min = √(det / λ_max)`` and ``σ_max = √λ_max``, so the floor on ``σ_min`` is
+    ``det ≤ (8 ε λ_max)²`` — checked without a square root.
+    """
+    lambda_max, determinant = gram_max_and_determinant(jacobian)
+    floor = SINGULAR_FLOOR * lambda_max
+    return lambda_max, np.where(determinant <= floor * floor, 0.0, determinant)
+
+
 def singular_values(jacobian: np.ndarray) -> np.ndarray:
     """``(σ₁, σ₂)``, largest first, of ``J: (..., 2, n)``; returns ``(..., 2)``."""
-    lambda_max, lambda_min = gram_eigenvalues(jacobian)
-    sigma_max = np.sqrt(lambda_max)
-    sigma_min = np.sqrt(np.maximum(lambda_min, 0.0))
-    sigma_min = np.where(sigma_min <= SINGULAR_FLOOR * sigma_max, 0.0, sigma_min)
-    return np.stack([sigma_max, sigma_min], axis=-1)
+    lambda_max, determinant = _snapped(jacobian)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lambda_min = np.where(lambda_max > 0.0, determinant / lambda_max, 0.0)
+    # At an isotropic point the division may round a hair above λ_max.
+    lambda_min = np.minimum(lambda_min, lambda_max)
+    return np.stack([np.sqrt(lambda_max), np.sqrt(lambda_min)], axis=-1)
 
 
 def isotropy_index(jacobian: np.ndarray) -> np.ndarray:
-    """``σ_min / σ_max`` of ``J: (..., 2, n)``; 0 for a zero Jacobian. Returns ``(...)``."""
-    sigma = singular_values(jacobian)
+    """``σ_min / σ_max = √det / λ_max`` of ``J: (..., 2, n)``; 0 for a zero Jacobian."""
+    lambda_max, determinant = _snapped(jacobian)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(sigma[..., 0] > 0.0, sigma[..., 1] / sigma[..., 0], 0.0)
+        ratio = np.where(lambda_max > 0.0, np.sqrt(determinant) / lambda_max, 0.0)
+    # At an isotropic point (det = λ_max²) rounding may give one ulp above 1.
+    return np.minimum(ratio, 1.0)
 
 
 def yoshikawa_manipulability(jacobian: np.ndarray) -> np.ndarray:
     """``√det(J Jᵀ) = σ₁ σ₂`` of ``J: (..., 2, n)``. Returns ``(...)``."""
-    sigma = singular_values(jacobian)
-    return sigma[..., 0] * sigma[..., 1]
+    return np.sqrt(_snapped(jacobian)[1])
 
 
 def condition_number(jacobian: np.ndarray) -> np.ndarray:
-    """``σ_max / σ_min`` of ``J: (..., 2, n)``; ``inf`` at a singularity. Returns ``(...)``."""
-    sigma = singular_values(jacobian)
+    """``σ_max / σ_min = λ_max / √det`` of ``J: (..., 2, n)``; ``inf`` at a singularity."""
+    lambda_max, determinant = _snapped(jacobian)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(sigma[..., 1] > 0.0, sigma[..., 0] / sigma[..., 1], np.inf)
+        condition = np.where(determinant > 0.0, lambda_max / np.sqrt(determinant), np.inf)
+    return np.maximum(condition, 1.0)  # one ulp below 1 at an isotropic point
 
 
 def smallest_singular_value(jacobian: np.ndarray) -> np.ndarray:
-    """``σ_min`` of ``J: (..., 2, n)``. Returns ``(...)``."""
-    return singular_values(jacobian)[..., 1]
+    """``σ_min = √(det / λ_max)`` of ``J: (..., 2, n)``. Returns ``(...)``."""
+    lambda_max, determinant = _snapped(jacobian)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lambda_min = np.where(lambda_max > 0.0, determinant / lambda_max, 0.0)
+    return np.sqrt(np.minimum(lambda_min, lambda_max))
 
 
 METRICS: dict[str, Callable[[np.ndarray], np.ndarray]] = {

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from manip.arm import rp_arm, rr_arm, rrr_arm
+from manip.arm import rp_arm, rr_arm, rrr_arm, wrap_angle
 from manip.ellipses import ellipse_orientation, manipulability_ellipses
 from manip.errors import ManipError
 from manip.metrics import metric_function
@@ -121,7 +121,7 @@ def test_rr_isotropy_maximum_is_near_135_degrees_and_two_thirds_absolute():
     absolute_arm = rr_arm(angle_convention="absolute")
     absolute = task_space_grid(absolute_arm, "isotropy", 201)
     _, high = metric_extrema(absolute.values, absolute.points, absolute.q)
-    q2 = absolute_arm.to_relative(high.q)[1]
+    q2 = wrap_angle(absolute_arm.to_relative(high.q)[1])  # θ2 − θ1 may be a turn off
     assert abs(np.degrees(q2)) == pytest.approx(90.0, abs=2.0)
 
 
