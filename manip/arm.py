@@ -315,6 +315,9 @@ class Arm:
         if elbow not in ELBOWS:
             raise InvalidArmError(f"elbow: {elbow!r} is not one of {ELBOWS}")
         x = np.asarray(x, dtype=float)
+        single = x.ndim == 1  # one target: work on a batch of one (in-place ops need arrays)
+        if single:
+            x = x[None]
         px, py = x[..., 0], x[..., 1]
         a1, a2 = self.lengths
         sign = -1.0 if elbow == "up" else 1.0
@@ -329,36 +332,52 @@ class Arm:
             pair = [bearing, zero] if a2 == 0.0 else [zero, bearing]
             q_relative = np.stack([wrap_angle(pair[0]), wrap_angle(pair[1])], axis=-1)
         elif self.joints == "RR":
-            r_sq = px * px + py * py
-            cos_q2 = np.clip((r_sq - a1 * a1 - a2 * a2) / (2.0 * a1 * a2), -1.0, 1.0)
+            # In-place arithmetic where it is free: this branch is the hot loop of a
+            # workspace grid, and each temporary is a pass over memory.
+            r_sq = px * px
+            r_sq += py * py
+            cos_q2 = r_sq - (a1 * a1 + a2 * a2)
+            cos_q2 *= 1.0 / (2.0 * a1 * a2)
+            np.clip(cos_q2, -1.0, 1.0, out=cos_q2)
             # Reachability on the radius, not on cos q2: for a very short link the division
             # above magnifies rounding in the numerator far beyond any fixed slack.
-            radius = np.sqrt(r_sq)
             slack = tolerance * (a1 + a2)
-            reachable = (radius >= abs(a1 - a2) - slack) & (radius <= a1 + a2 + slack)
-            q2 = sign * np.arccos(cos_q2)
-            sin_q2 = sign * np.sqrt(1.0 - cos_q2 * cos_q2)
+            low, high = max(abs(a1 - a2) - slack, 0.0), a1 + a2 + slack
+            reachable = (r_sq >= low * low) & (r_sq <= high * high)
+            q2 = np.arccos(cos_q2)
+            sin_q2 = 1.0 - cos_q2 * cos_q2
+            np.sqrt(sin_q2, out=sin_q2)
+            if sign < 0:
+                np.negative(q2, out=q2)
+                np.negative(sin_q2, out=sin_q2)
+                # arccos gives q2 in [−π, π]; the convention is (−π, π].
+                q2[q2 == -np.pi] = np.pi
             # q1 = atan2(y, x) − atan2(k2, k1) as one atan2 of the rotated target: the
             # (unnormalised) cosine and sine of q1 are u and v.
-            k1 = a1 + a2 * cos_q2
+            k1 = a2 * cos_q2
+            k1 += a1
             k2 = a2 * sin_q2
-            u = k1 * px + k2 * py
-            v = k1 * py - k2 * px
-            q1 = np.arctan2(v, u)
-            norm = np.sqrt(u * u + v * v)
+            u = k1 * px
+            u += k2 * py
+            v = k1 * py
+            v -= k2 * px
+            q_relative = np.empty((*px.shape, 2))
+            np.arctan2(v, u, out=q_relative[..., 0])
+            q_relative[..., 1] = q2
+            norm = u * u
+            norm += v * v
+            np.sqrt(norm, out=norm)
             degenerate = norm == 0.0  # the target is the base (a1 = a2): q1 is free, 0
-            norm = np.where(degenerate, 1.0, norm)
-            cos_q1 = np.where(degenerate, 1.0, u / norm)
-            sin_q1 = v / norm
-            cos_q12 = cos_q1 * cos_q2 - sin_q1 * sin_q2
-            sin_q12 = sin_q1 * cos_q2 + cos_q1 * sin_q2
-            segments = (
-                np.stack([cos_q1, cos_q12], axis=-1),
-                np.stack([sin_q1, sin_q12], axis=-1),
-                np.asarray(self.lengths),
-            )
-            # arccos gives q2 in [−π, π]; the convention is (−π, π].
-            q_relative = np.stack([q1, np.where(q2 == -np.pi, np.pi, q2)], axis=-1)
+            if degenerate.any():
+                norm[degenerate] = 1.0
+                u[degenerate] = 1.0
+            cos = np.empty((*px.shape, 2))
+            sin = np.empty((*px.shape, 2))
+            np.divide(u, norm, out=cos[..., 0])
+            np.divide(v, norm, out=sin[..., 0])
+            cos[..., 1] = cos[..., 0] * cos_q2 - sin[..., 0] * sin_q2
+            sin[..., 1] = sin[..., 0] * cos_q2 + cos[..., 0] * sin_q2
+            segments = (cos, sin, np.asarray(self.lengths))
         elif self.joints == "RP":
             radius = np.hypot(px, py)
             bearing = np.arctan2(py, px)
@@ -410,6 +429,10 @@ class Arm:
         if segments is None:
             directions, segment_lengths = self._segments(q)
             segments = (np.cos(directions), np.sin(directions), segment_lengths)
+        if single:
+            cos, sin, lengths = segments
+            segments = (cos[0], sin[0], lengths[0] if lengths.ndim > 1 else lengths)
+            return q[0], reachable[0], segments
         return q, reachable, segments
 
     def inverse_kinematics_numeric(

@@ -14,11 +14,15 @@ import numpy as np
 
 def gram(jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Entries ``(a, b, c)`` of ``J Jᵀ = [[a, b], [b, c]]`` for ``J: (..., 2, n)``."""
-    row_x = jacobian[..., 0, :]  # (..., n)
-    row_y = jacobian[..., 1, :]  # (..., n)
-    a = np.einsum("...i,...i->...", row_x, row_x)
-    b = np.einsum("...i,...i->...", row_x, row_y)
-    c = np.einsum("...i,...i->...", row_y, row_y)
+    shape = jacobian.shape[:-2]
+    a, b, c = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    # A loop over the joints (a handful): faster than einsum over a length-n last axis.
+    for j in range(jacobian.shape[-1]):
+        column_x = jacobian[..., 0, j]
+        column_y = jacobian[..., 1, j]
+        a += column_x * column_x
+        b += column_x * column_y
+        c += column_y * column_y
     return a, b, c
 
 

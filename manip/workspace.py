@@ -71,15 +71,45 @@ def square_axes(arm: Arm, resolution: int) -> tuple[np.ndarray, np.ndarray]:
     return axis, axis.copy()
 
 
+#: Points per block in :func:`task_space_grid`: small enough that the block's temporaries
+#: (a few dozen arrays of this length) stay in the CPU cache, which measured about twice as
+#: fast as one pass over a 1000 x 1000 grid (benchmarks/README.md).
+BLOCK_POINTS = 16_384
+
+
 def task_space_grid(arm: Arm, metric: str, resolution: int, elbow: Elbow = "up") -> TaskGrid:
     """The metric at every reachable point of a ``resolution²`` task-plane grid (2-DOF arms)."""
     metric_of = metric_function(metric)
     x_axis, y_axis = square_axes(arm, resolution)
-    points = np.stack(np.meshgrid(x_axis, y_axis, indexing="xy"), axis=-1)  # (ny, nx, 2)
-    q, reachable, jacobian = arm.inverse_kinematics_with_jacobian(points, elbow=elbow)
-    values = np.where(reachable, metric_of(jacobian), np.nan)  # (ny, nx)
-    q = np.where(reachable[..., None], q, np.nan)
-    return TaskGrid(x_axis, y_axis, points, reachable, q, values, metric)
+    points = np.empty((y_axis.size, x_axis.size, 2))  # (ny, nx, 2), row 0 at the bottom
+    points[..., 0] = x_axis[None, :]
+    points[..., 1] = y_axis[:, None]
+    flat_points = points.reshape(-1, 2)
+    count = flat_points.shape[0]
+    q = np.empty((count, arm.dof))
+    values = np.empty(count)
+    reachable = np.empty(count, dtype=bool)
+    # Blocks of points, not single points: each block is one vectorised pass.
+    for start in range(0, count, BLOCK_POINTS):
+        block = slice(start, start + BLOCK_POINTS)
+        q_block, reachable_block, jacobian = arm.inverse_kinematics_with_jacobian(
+            flat_points[block], elbow=elbow
+        )
+        q[block] = q_block
+        reachable[block] = reachable_block
+        values[block] = metric_of(jacobian)
+    values[~reachable] = np.nan
+    q[~reachable] = np.nan
+    shape = points.shape[:-1]
+    return TaskGrid(
+        x_axis,
+        y_axis,
+        points,
+        reachable.reshape(shape),
+        q.reshape(*shape, arm.dof),
+        values.reshape(shape),
+        metric,
+    )
 
 
 def joint_space_grid(arm: Arm, metric: str, resolution: int) -> JointGrid:
