@@ -16,7 +16,7 @@ from typing import Literal
 
 import numpy as np
 
-from manip.arm import Arm, Elbow
+from manip.arm import Arm, Elbow, wrap_angle
 from manip.errors import ManipError
 from manip.metrics import metric_function
 
@@ -108,6 +108,74 @@ def task_space_grid(arm: Arm, metric: str, resolution: int, elbow: Elbow = "up")
         reachable.reshape(shape),
         q.reshape(*shape, arm.dof),
         values.reshape(shape),
+        metric,
+    )
+
+
+def self_motion_task_grid(
+    arm: Arm,
+    metric: str,
+    resolution: int,
+    samples: int = 48,
+    reduce: Literal["max", "min"] = "max",
+) -> TaskGrid:
+    """The best (``reduce="max"``) or worst value over the self-motion at every task point.
+
+    For a redundant chain of revolute joints every reachable point is reached by a family of
+    configurations. With the distal joints ``q₃ … qₙ`` fixed, links 2 … n form one rigid link
+    ``v = a₂ + Σᵢ₌₃ aᵢ e^{j(q₃+…+qᵢ)}`` of length ``|v|`` at angle ``β = arg v`` to link 2, so
+    the arm is an RR arm ``(a₁, |v|)`` with closed-form IK (``q₂ = q₂' − β``). Sampling the
+    distal joints (``samples`` per joint, both elbow branches) therefore covers the
+    self-motion at every grid point with exact IK — a smooth map, unlike binning joint-space
+    samples into cells. ``q`` holds the configuration that attains the value.
+    """
+    if arm.dof < 3 or arm.joints != "R" * arm.dof:
+        raise ManipError(
+            f"self-motion grid: needs a redundant chain of revolute joints, not {arm.joints!r}"
+        )
+    if samples < 1:
+        raise ManipError(f"grid.joint_resolution: {samples} must be >= 1")
+    metric_of = metric_function(metric)
+    x_axis, y_axis = square_axes(arm, resolution)
+    points = np.empty((y_axis.size, x_axis.size, 2))  # (ny, nx, 2)
+    points[..., 0] = x_axis[None, :]
+    points[..., 1] = y_axis[:, None]
+    flat_points = points.reshape(-1, 2)
+    distal_axes = []
+    for lo, hi in arm.limits[2:]:
+        distal_axes.append(np.linspace(lo, hi, samples, endpoint=hi - lo < 2 * np.pi - 1e-12))
+    distal = np.stack(np.meshgrid(*distal_axes, indexing="ij"), -1).reshape(-1, arm.dof - 2)
+    lengths = np.asarray(arm.lengths)
+    better = np.greater if reduce == "max" else np.less
+    best = np.full(flat_points.shape[0], np.nan)
+    best_q = np.full((flat_points.shape[0], arm.dof), np.nan)
+    # A loop over distal samples and branches (about 100), each one pass over the grid.
+    for distal_relative in distal:
+        angles = np.cumsum(distal_relative)  # link i's angle relative to link 2
+        rigid = lengths[1] + np.sum(lengths[2:] * np.exp(1j * angles))
+        offset = float(np.angle(rigid))
+        effective = Arm("RR", (float(lengths[0]), float(abs(rigid))))
+        for elbow in ("up", "down"):
+            q_pair, reachable = effective.inverse_kinematics(flat_points, elbow=elbow)
+            q_relative = np.empty((flat_points.shape[0], arm.dof))
+            q_relative[:, 0] = q_pair[:, 0]
+            q_relative[:, 1] = wrap_angle(q_pair[:, 1] - offset)
+            q_relative[:, 2:] = distal_relative
+            q = arm.from_relative(q_relative)
+            q = np.where(arm.is_revolute, wrap_angle(q), q)
+            reachable &= arm.within_limits(q)
+            values = metric_of(arm.jacobian(q))
+            take = reachable & (np.isnan(best) | better(values, best))
+            best[take] = values[take]
+            best_q[take] = q[take]
+    shape = points.shape[:-1]
+    return TaskGrid(
+        x_axis,
+        y_axis,
+        points,
+        ~np.isnan(best).reshape(shape),
+        best_q.reshape(*shape, arm.dof),
+        best.reshape(shape),
         metric,
     )
 

@@ -18,13 +18,15 @@ from omegaconf import DictConfig
 
 from manip.arm import Arm
 from manip.ellipses import manipulability_ellipses
-from manip.metrics import metric_function
+from manip.metrics import metric_function, singular_values
 from manip.simulation import Rollouts, configurations_reaching, simulate
 from manip.workspace import (
     Extremum,
+    TaskGrid,
     bin_to_task_grid,
     joint_space_grid,
     metric_extrema,
+    self_motion_task_grid,
     square_axes,
     task_space_grid,
 )
@@ -123,48 +125,37 @@ def _extremum_columns(prefix: str, extremum: Extremum) -> dict[str, float]:
     return columns
 
 
-def _ellipse_configurations(cfg: DictConfig, arm: Arm, joint_samples=None) -> np.ndarray:
-    """Configurations ``(N, n)`` on the sparse ellipse grid.
+def _task_grid(cfg: DictConfig, arm: Arm, metric: str, resolution: int) -> TaskGrid | None:
+    """The metric on a task-plane grid: closed-form IK for 2-DOF arms, the best value over the
+    self-motion for redundant revolute chains; None for chains with neither."""
+    if arm.dof == 2:
+        return task_space_grid(arm, metric, resolution, elbow=plain(cfg.grid.elbow))
+    if arm.joints == "R" * arm.dof:
+        return self_motion_task_grid(arm, metric, resolution, int(cfg.grid.joint_resolution))
+    return None
 
-    2-DOF arms: closed-form IK at the reachable nodes. Redundant arms: at each node, the
-    joint-grid sample nearest to it within half a cell, with the best metric.
+
+def _ellipse_configurations(cfg: DictConfig, arm: Arm, metric: str) -> np.ndarray:
+    """Configurations ``(N, n)`` at the reachable nodes of the sparse ellipse grid.
+
+    The sparse grid's outer nodes sit on the reach circle, where every arm is singular: one
+    extra node per side keeps the drawn ellipses inside. Exactly singular configurations
+    (a degenerate ellipse is a segment) are left out.
     """
     resolution = int(cfg.grid.ellipse_resolution)
-    # The sparse grid's outer nodes sit on the reach circle, where every arm is singular;
-    # one extra node per side keeps the drawn ellipses inside the workspace.
-    x_axis, y_axis = square_axes(arm, resolution + 2)
-    x_axis, y_axis = x_axis[1:-1], y_axis[1:-1]
-    nodes = np.stack(np.meshgrid(x_axis, y_axis, indexing="xy"), axis=-1).reshape(-1, 2)
-    if joint_samples is None:
-        q, reachable = arm.inverse_kinematics(nodes, elbow=plain(cfg.grid.elbow))
-        return q[reachable]
-    points, values, q = joint_samples
-    spacing = x_axis[1] - x_axis[0] if x_axis.size > 1 else arm.reach
-    column = np.rint((points[:, 0] - x_axis[0]) / spacing).astype(np.int64)
-    row = np.rint((points[:, 1] - y_axis[0]) / spacing).astype(np.int64)
-    node_index = row * x_axis.size + column
-    near = (
-        (column >= 0)
-        & (column < x_axis.size)
-        & (row >= 0)
-        & (row < y_axis.size)
-        & (
-            np.linalg.norm(points - nodes[np.clip(node_index, 0, len(nodes) - 1)], axis=-1)
-            < 0.25 * spacing
-        )
-        & np.isfinite(values)
-    )
-    # Best value first within each node, then the first row of each node.
-    order = np.lexsort((-values[near], node_index[near]))
-    _, first = np.unique(node_index[near][order], return_index=True)
-    return q[near][order][first]
+    sparse = _task_grid(cfg, arm, metric, resolution + 2)
+    if sparse is None:
+        return np.empty((0, arm.dof))
+    inner = (slice(1, -1), slice(1, -1))
+    q = sparse.q[inner][sparse.reachable[inner]]  # (N, n)
+    return q[singular_values(arm.jacobian(q))[:, 1] > 0.0]
 
 
 def _workspace(cfg: DictConfig, job: Job, rec):
     arm, metric = job.arm, job.metric
     resolution = int(cfg.grid.resolution)
-    if arm.dof == 2:
-        grid = task_space_grid(arm, metric, resolution, elbow=plain(cfg.grid.elbow))
+    grid = _task_grid(cfg, arm, metric, resolution)
+    if grid is not None:
         low, high = metric_extrema(grid.values, grid.points, grid.q)
         heat_map = grid.values
         x_axis, y_axis = grid.x_axis, grid.y_axis
@@ -174,21 +165,22 @@ def _workspace(cfg: DictConfig, job: Job, rec):
             table[f"q{i + 1}"] = grid.q[reachable][:, i]
         table[metric] = grid.values[reachable]
         values = grid.values[reachable]
-        ellipse_q = _ellipse_configurations(cfg, arm)
-        samples = "task_grid"
+        samples = "task_grid" if arm.dof == 2 else "task_grid_best_over_self_motion"
     else:
-        grid = joint_space_grid(arm, metric, int(cfg.grid.joint_resolution))
-        low, high = metric_extrema(grid.values, grid.points, grid.q)
+        # Neither closed-form IK nor a revolute self-motion: sample the joint space.
+        samples_grid = joint_space_grid(arm, metric, int(cfg.grid.joint_resolution))
+        low, high = metric_extrema(samples_grid.values, samples_grid.points, samples_grid.q)
         x_axis, y_axis = square_axes(arm, resolution)
-        # A redundant arm reaches each point with many configurations: show the best.
-        heat_map = bin_to_task_grid(grid.points, grid.values, x_axis, y_axis, reduce="max")
-        table = {"x": grid.points[:, 0], "y": grid.points[:, 1]}
+        heat_map = bin_to_task_grid(
+            samples_grid.points, samples_grid.values, x_axis, y_axis, reduce="max"
+        )
+        table = {"x": samples_grid.points[:, 0], "y": samples_grid.points[:, 1]}
         for i in range(arm.dof):
-            table[f"q{i + 1}"] = grid.q[:, i]
-        table[metric] = grid.values
-        values = grid.values
-        ellipse_q = _ellipse_configurations(cfg, arm, (grid.points, grid.values, grid.q))
+            table[f"q{i + 1}"] = samples_grid.q[:, i]
+        table[metric] = samples_grid.values
+        values = samples_grid.values
         samples = "joint_grid"
+    ellipse_q = _ellipse_configurations(cfg, arm, metric)
     ellipses = manipulability_ellipses(arm, ellipse_q, scale=float(cfg.grid.ellipse_scale))
 
     recording.log_heatmap(

@@ -12,8 +12,8 @@ import pytest
 from hydra import compose, initialize_config_dir
 from rerun.chunk import RrdReader
 
-from manip.arm import rr_arm
-from manip.metrics import isotropy_index
+from manip.arm import rr_arm, rrr_arm
+from manip.metrics import isotropy_index, yoshikawa_manipulability
 from runner import results
 from runner.jobs import JobContext, run_job
 from runner.schema import register_schemas
@@ -115,16 +115,25 @@ def test_workspace_job_writes_summary_grid_and_recording(tmp_path):
     rerun_verify(out / "run.rrd")
 
 
-def test_workspace_job_of_a_redundant_arm_uses_the_joint_grid(tmp_path):
+def test_workspace_job_of_a_redundant_arm_maps_the_best_over_the_self_motion(tmp_path):
     summary, out = run(
         tmp_path, "arm=rrr", "metric=yoshikawa", "grid.resolution=31", "grid.joint_resolution=12"
     )
     row = summary.iloc[0]
-    assert row["samples"] == "joint_grid" and row["points"] == 12**3
+    assert row["samples"] == "task_grid_best_over_self_motion"
     assert {"argmax_q3", "argmin_q3"} <= set(summary.columns)
     grid = pd.read_parquet(out / "grid.parquet")
     assert list(grid.columns) == ["x", "y", "q1", "q2", "q3", "yoshikawa"]
-    assert len(grid) == 12**3
+    # One row per reachable node (the disc of radius 3), each with the configuration that
+    # attains the value there.
+    assert len(grid) == row["points"] and np.hypot(grid["x"], grid["y"]).max() <= 3 + 1e-9
+    arm = rrr_arm()
+    q = grid[["q1", "q2", "q3"]].to_numpy()
+    np.testing.assert_allclose(arm.forward_kinematics(q), grid[["x", "y"]], atol=1e-9)
+    np.testing.assert_allclose(
+        yoshikawa_manipulability(arm.jacobian(q)), grid["yoshikawa"], atol=1e-12
+    )
+    assert grid["yoshikawa"].max() == row["max"] and row["max"] > 2.5
 
 
 def test_tracking_job_writes_per_rollout_summary_and_timeseries(tmp_path):

@@ -6,7 +6,7 @@ import pytest
 from manip.arm import rp_arm, rr_arm, rrr_arm, wrap_angle
 from manip.ellipses import ellipse_orientation, manipulability_ellipses
 from manip.errors import ManipError
-from manip.metrics import metric_function
+from manip.metrics import metric_function, yoshikawa_manipulability
 from manip.workspace import (
     bin_to_task_grid,
     joint_space_grid,
@@ -357,3 +357,31 @@ def test_ellipse_at_singular_configuration_degenerates_to_a_finite_segment():
     np.testing.assert_array_equal(ellipses.semi_axes[:, 1], 0.0)
     np.testing.assert_array_equal(ellipses.axes[:, 1], 0.0)
     assert np.isfinite(ellipses.outlines).all()
+
+
+def test_self_motion_grid_is_exact_ik_and_bounds_every_configuration_reaching_a_node():
+    from manip.workspace import self_motion_task_grid
+
+    arm = rrr_arm()
+    grid = self_motion_task_grid(arm, "yoshikawa", 21, samples=36)
+    reached = grid.reachable
+    np.testing.assert_allclose(
+        arm.forward_kinematics(grid.q[reached]), grid.points[reached], atol=1e-12
+    )
+    # Any configuration that reaches a node does no better than the map's best there (up to
+    # the sampling of q3): take the numeric IK from random seeds at a few nodes.
+    rng = np.random.default_rng(5)
+    nodes = np.argwhere(reached)[rng.choice(reached.sum(), 20, replace=False)]
+    checked = 0
+    for row, column in nodes:
+        target = grid.points[row, column]
+        seeds = rng.uniform(-np.pi, np.pi, size=(64, 3))
+        q, ok = arm.inverse_kinematics_numeric(np.broadcast_to(target, (64, 2)), seeds)
+        if ok.any():  # on the reach circle damped Newton may not converge
+            values = yoshikawa_manipulability(arm.jacobian(q[ok]))
+            assert values.max() <= grid.values[row, column] + 0.02
+            checked += 1
+    assert checked >= 15
+    # The unreachable part of the square is NaN, the disc of radius 3 is covered.
+    radius = np.hypot(grid.points[..., 0], grid.points[..., 1])
+    assert np.all(reached[radius < 3 - 1e-9]) and np.all(np.isnan(grid.values[~reached]))
