@@ -7,6 +7,8 @@ They do not depend on Hydra's runtime state, so tests can call them on a config 
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import logging
 import time
 from dataclasses import dataclass, field
@@ -228,10 +230,13 @@ def _workspace(cfg: DictConfig, job: Job, rec):
         "grid_y_min": float(y_axis[0]),
         "grid_y_max": float(y_axis[-1]),
     }
+    # 5 % margin, so that markers and labels on the reach circle are not cut by the border.
+    margin = 0.05 * float(x_axis[-1] - x_axis[0])
     blueprint = recording.workspace_blueprint(
         metric,
-        x_range=(float(x_axis[0]), float(x_axis[-1])),
-        y_range=(float(y_axis[0]), float(y_axis[-1])),
+        x_range=(float(x_axis[0]) - margin, float(x_axis[-1]) + margin),
+        y_range=(float(y_axis[0]) - margin, float(y_axis[-1]) + margin),
+        name=f"{metric} over the workspace, {low.value:.4g} (dark) to {high.value:.4g} (bright)",
     )
     return pd.DataFrame([summary]), pd.DataFrame(table), blueprint
 
@@ -304,6 +309,10 @@ def _tracking(cfg: DictConfig, job: Job, rec):
             "metric_min": metric_values.min(axis=0),
             "metric_mean": metric_values.mean(axis=0),
             **{f"q{i + 1}_initial": q_initial[:, i] for i in range(arm.dof)},
+            # The path as placed (centre and radii are derived from the arm when null).
+            "path": json.dumps(
+                {"kind": type(job.trajectory).__name__, **dataclasses.asdict(job.trajectory)}
+            ),
         }
     )
 
@@ -347,20 +356,36 @@ def _tracking(cfg: DictConfig, job: Job, rec):
     for r in shown:
         recording.log_arm_animation(rec, result.t, arm.joint_positions(result.q[:, r]), r)
         series = {
-            "error": (np.column_stack([error_norm[:, r], result.error[:, r]]), ["norm", "x", "y"]),
+            "error": (
+                np.column_stack([error_norm[:, r], result.error[:, r]]),
+                ["|e|", "e_x", "e_y"],
+            ),
             "q": (result.q[:, r], joint_names),
             "qdot": (result.qdot[:, r], [f"qdot{i + 1}" for i in range(arm.dof)]),
             "metric": (metric_values[:, r], [job.metric]),
+            "singular": (result.sigma_min[:, r], ["sigma_min"]),
         }
         for kind, (values, names) in series.items():
-            entity = recording.tracking_series_entity(kind, r)
-            recording.log_time_series(rec, entity, result.t, values, names)
-        recording.log_time_series(
-            rec,
-            recording.tracking_series_entity("singular", r),
-            result.t,
-            result.singular[:, r].astype(float),
-            ["singular"],
-            style="points",
-        )
+            # Coloured by rollout, like its arm and path; named "r<k> <component>".
+            colors = np.repeat(recording.rollout_color(r)[None], len(names), axis=0)
+            recording.log_time_series(
+                rec,
+                recording.tracking_series_entity(kind, r),
+                result.t,
+                values,
+                [f"r{r} {name}" for name in names],
+                colors=colors,
+            )
+        flagged = np.flatnonzero(result.singular[:, r])
+        if flagged.size:
+            # Only the flagged steps, as points on the sigma_min curve.
+            recording.log_time_series(
+                rec,
+                f"{recording.tracking_series_entity('singular', r)}/flagged",
+                result.t[flagged],
+                result.sigma_min[flagged, r],
+                [f"r{r} flagged"],
+                colors=np.array([[255, 255, 255]], dtype=np.uint8),
+                style="points",
+            )
     return summary, pd.DataFrame(table), recording.tracking_blueprint(shown)

@@ -106,7 +106,7 @@ TRACKING_SERIES: dict[str, str] = {
     "q": "joint positions q",
     "qdot": "joint velocities q̇",
     "metric": "metric along the path",
-    "singular": "singularity flags",
+    "singular": "σ_min of the inverted Jacobian; flagged steps as points",
 }
 
 TIME_TIMELINE = "time"
@@ -398,7 +398,7 @@ def log_arm_poses(
             colors=rgb,
             radii=_ARM_LINE_RADIUS,
             labels=[label],
-            show_labels=True,
+            show_labels=False,  # the markers carry the labels
             draw_order=_DRAW_ARM,
         ),
         rr.Points2D(points, colors=rgb, radii=_JOINT_RADIUS, draw_order=_DRAW_ARM + 1.0),
@@ -646,10 +646,11 @@ def workspace_blueprint(
     *,
     x_range: tuple[float, float] | None = None,
     y_range: tuple[float, float] | None = None,
+    name: str | None = None,
 ) -> rrb.Blueprint:
     """The workspace job's layout: one :func:`workspace_view`, side panels collapsed (a
     workspace recording has no timeline to scrub)."""
-    view = workspace_view(metric_name, x_range=x_range, y_range=y_range)
+    view = workspace_view(metric_name, x_range=x_range, y_range=y_range, name=name)
     return rrb.Blueprint(
         view,
         rrb.BlueprintPanel(state="collapsed"),
@@ -678,13 +679,11 @@ def tracking_blueprint(rollouts: Sequence[int]) -> rrb.Blueprint:
     )
     plots = []
     for kind, title in TRACKING_SERIES.items():  # five plots
-        axis_y = rrb.ScalarAxis(range=(-0.1, 1.1)) if kind == "singular" else None
         plots.append(
             rrb.TimeSeriesView(
                 origin=f"{TRACKING_ROOT}/{kind}",
-                contents=[f"+ {tracking_series_entity(kind, r)}" for r in rollouts],
+                contents=[f"+ {tracking_series_entity(kind, r)}/**" for r in rollouts],
                 name=title,
-                axis_y=axis_y,
             )
         )
     return rrb.Blueprint(

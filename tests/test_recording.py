@@ -404,7 +404,7 @@ def test_tracking_blueprint_in_file(tracking_rrd: pathlib.Path) -> None:
     for kind in recording.TRACKING_SERIES:
         view = views[f"tracking/{kind}"]
         assert view["class"] == "TimeSeries"
-        assert view["query"] == [f"+ tracking/{kind}/rollout_{r}" for r in range(ROLLOUTS)]
+        assert view["query"] == [f"+ tracking/{kind}/rollout_{r}/**" for r in range(ROLLOUTS)]
 
 
 def _blueprint_views(path: pathlib.Path) -> list[dict[str, object]]:
