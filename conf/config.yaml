@@ -7,7 +7,10 @@ defaults:
   - trajectory: circle
   - controller: pseudoinverse
   - optional experiment: null
+  - optional sweep: null
   - override hydra/help: manip
+  # Hydra's basic sweeper, with a cheaper check of the sweep before it starts (hydra_plugins/manip_sweeper)
+  - override hydra/sweeper: fast
   - _self_
 
 seed: 0
