@@ -165,3 +165,18 @@ def test_help_lists_groups_and_options():
     ]:
         assert line in done.stdout, line
     assert "manip_schema" not in done.stdout
+
+
+@pytest.mark.parametrize(
+    ("sweep", "message"),
+    [
+        ("sim.rollouts=1,many", "Error merging override sim.rollouts=many"),
+        ("arm=rr,xyz", "Could not find 'arm/xyz'"),
+    ],
+)
+def test_fast_sweeper_rejects_a_bad_override_of_a_later_job_before_any_job(
+    tmp_path, sweep, message
+):
+    done = manip_run("-m", sweep, "grid.resolution=5", f"hydra.sweep.dir={tmp_path}")
+    assert done.returncode != 0 and message in done.stderr
+    assert not [path for path in tmp_path.iterdir() if path.is_dir()]
