@@ -16,6 +16,7 @@ its last finite state and marked ``"diverged"``; nothing non-finite enters the a
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -106,8 +107,13 @@ def simulate(
     duration: float,
     integrator: Integrator = "euler",
     speed_jump: float = 5.0,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Rollouts:
-    """Track ``trajectory`` from each row of ``q_initial: (R, n)`` for ``duration`` seconds."""
+    """Track ``trajectory`` from each row of ``q_initial: (R, n)`` for ``duration`` seconds.
+
+    ``progress(done, total)``, if given, is called every few hundred steps (the library does
+    no I/O; the runner draws a progress bar with it).
+    """
     if not dt > 0:
         raise ManipError(f"sim.dt: {dt} must be > 0")
     if not duration >= dt:
@@ -148,7 +154,10 @@ def simulate(
     alive = np.ones(rollouts, dtype=bool)
     diverged_at = np.full(rollouts, -1)
 
+    report_every = max(1, (steps + 1) // 200)
     for k in range(steps + 1):
+        if progress is not None and k % report_every == 0:
+            progress(k, steps + 1)
         time = t[k]
         qdot, sigma_min, reference = velocity(time, q)
         # A frozen (diverged) rollout stays still; a non-finite command freezes it now.
@@ -177,6 +186,8 @@ def simulate(
         alive &= ok
         q = np.where(alive[:, None], q_next, q)
 
+    if progress is not None:
+        progress(steps + 1, steps + 1)
     x_history = arm.forward_kinematics(q_history)  # (T+1, R, 2)
     error = x_desired_history - x_history
     near_singular = sigma_history < controller.singular_tolerance

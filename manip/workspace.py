@@ -11,6 +11,7 @@ Two ways to cover the workspace:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -77,8 +78,17 @@ def square_axes(arm: Arm, resolution: int) -> tuple[np.ndarray, np.ndarray]:
 BLOCK_POINTS = 16_384
 
 
-def task_space_grid(arm: Arm, metric: str, resolution: int, elbow: Elbow = "up") -> TaskGrid:
-    """The metric at every reachable point of a ``resolution²`` task-plane grid (2-DOF arms)."""
+def task_space_grid(
+    arm: Arm,
+    metric: str,
+    resolution: int,
+    elbow: Elbow = "up",
+    progress: Callable[[int, int], None] | None = None,
+) -> TaskGrid:
+    """The metric at every reachable point of a ``resolution²`` task-plane grid (2-DOF arms).
+
+    ``progress(done, total)`` is called after each block of points.
+    """
     metric_of = metric_function(metric)
     x_axis, y_axis = square_axes(arm, resolution)
     points = np.empty((y_axis.size, x_axis.size, 2))  # (ny, nx, 2), row 0 at the bottom
@@ -98,6 +108,8 @@ def task_space_grid(arm: Arm, metric: str, resolution: int, elbow: Elbow = "up")
         q[block] = q_block
         reachable[block] = reachable_block
         values[block] = metric_of(jacobian)
+        if progress is not None:
+            progress(min(start + BLOCK_POINTS, count), count)
     values[~reachable] = np.nan
     q[~reachable] = np.nan
     shape = points.shape[:-1]
@@ -118,6 +130,7 @@ def self_motion_task_grid(
     resolution: int,
     samples: int = 48,
     reduce: Literal["max", "min"] = "max",
+    progress: Callable[[int, int], None] | None = None,
 ) -> TaskGrid:
     """The best (``reduce="max"``) or worst value over the self-motion at every task point.
 
@@ -150,7 +163,9 @@ def self_motion_task_grid(
     best = np.full(flat_points.shape[0], np.nan)
     best_q = np.full((flat_points.shape[0], arm.dof), np.nan)
     # A loop over distal samples and branches (about 100), each one pass over the grid.
-    for distal_relative in distal:
+    for index, distal_relative in enumerate(distal):
+        if progress is not None:
+            progress(index, len(distal))
         angles = np.cumsum(distal_relative)  # link i's angle relative to link 2
         rigid = lengths[1] + np.sum(lengths[2:] * np.exp(1j * angles))
         offset = float(np.angle(rigid))

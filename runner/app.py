@@ -10,6 +10,7 @@ table) and the others go on, and ``main`` exits non-zero naming every failed job
 from __future__ import annotations
 
 import logging
+import os
 import sys
 import traceback
 from pathlib import Path
@@ -55,6 +56,9 @@ def hydra_task(cfg: DictConfig) -> None:
         job_number=int(runtime.job.num) if runtime.mode == RunMode.MULTIRUN else 0,
     )
     single_run = runtime.mode != RunMode.MULTIRUN
+    if not single_run:
+        total = os.environ.get("MANIP_SWEEP_JOBS", "?")
+        log.info("job %d of %s: %s", context.job_number + 1, total, context.name)
     try:
         summary = run_job(cfg, context)
     except ManipError as error:

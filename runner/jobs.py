@@ -34,6 +34,7 @@ from manip.workspace import (
 )
 from runner import recording
 from runner.build import Job, build_job, plain
+from runner.progress import progress_bar
 from runner.tables import (
     FAILURE,
     GRID,
@@ -130,10 +131,14 @@ def _extremum_columns(prefix: str, extremum: Extremum) -> dict[str, float]:
 def _task_grid(cfg: DictConfig, arm: Arm, metric: str, resolution: int) -> TaskGrid | None:
     """The metric on a task-plane grid: closed-form IK for 2-DOF arms, the best value over the
     self-motion for redundant revolute chains; None for chains with neither."""
-    if arm.dof == 2:
-        return task_space_grid(arm, metric, resolution, elbow=plain(cfg.grid.elbow))
-    if arm.joints == "R" * arm.dof:
-        return self_motion_task_grid(arm, metric, resolution, int(cfg.grid.joint_resolution))
+    with progress_bar(f"{metric} grid", "pt" if arm.dof == 2 else "sample") as progress:
+        if arm.dof == 2:
+            return task_space_grid(
+                arm, metric, resolution, elbow=plain(cfg.grid.elbow), progress=progress
+            )
+        if arm.joints == "R" * arm.dof:
+            samples = int(cfg.grid.joint_resolution)
+            return self_motion_task_grid(arm, metric, resolution, samples, progress=progress)
     return None
 
 
@@ -274,16 +279,18 @@ def logged_rollouts(rollouts: Rollouts, limit: int) -> list[int]:
 def _tracking(cfg: DictConfig, job: Job, rec):
     arm = job.arm
     q_initial = initial_configurations(cfg, job)
-    result = simulate(
-        arm,
-        job.trajectory,
-        job.controller,
-        q_initial,
-        dt=float(cfg.sim.dt),
-        duration=float(cfg.sim.duration),
-        integrator=plain(cfg.sim.integrator),
-        speed_jump=float(cfg.sim.speed_jump),
-    )
+    with progress_bar(f"simulating {len(q_initial)} rollout(s)", "step") as progress:
+        result = simulate(
+            arm,
+            job.trajectory,
+            job.controller,
+            q_initial,
+            dt=float(cfg.sim.dt),
+            duration=float(cfg.sim.duration),
+            integrator=plain(cfg.sim.integrator),
+            speed_jump=float(cfg.sim.speed_jump),
+            progress=progress,
+        )
     steps, count = result.sigma_min.shape
     metric_values = metric_function(job.metric)(arm.jacobian(result.q))  # (T+1, R)
     error_norm = result.error_norm  # (T+1, R)

@@ -19,6 +19,7 @@ basic sweeper's.
 # No `from __future__ import annotations`: Hydra imports plugin modules in a way that
 # dataclasses cannot resolve string annotations in.
 
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -28,6 +29,9 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
+
+#: Environment variable holding the number of jobs of the running sweep.
+SWEEP_JOBS_VARIABLE = "MANIP_SWEEP_JOBS"
 
 
 @dataclass
@@ -46,6 +50,9 @@ class FastSweeper(BasicSweeper):
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
         if not batch:
             return
+        # Tell the jobs how many there are ("job 3 of 40"): the environment reaches them
+        # whichever launcher runs them.
+        os.environ[SWEEP_JOBS_VARIABLE] = str(sum(len(b) for b in self.overrides or [batch]))
         loader = self.hydra_context.config_loader
         first = loader.load_sweep_config(master_config=self.config, sweep_overrides=list(batch[0]))
         typed = OmegaConf.masked_copy(first, [key for key in first if key != "hydra"])
