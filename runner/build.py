@@ -286,6 +286,11 @@ def build_job(cfg: DictConfig) -> Job:
         cfg.recording.max_rollouts >= 0,
         f"recording.max_rollouts: {cfg.recording.max_rollouts} must be >= 0",
     )
+    _require(
+        cfg.recording.timeseries_rollouts is None or cfg.recording.timeseries_rollouts >= 1,
+        f"recording.timeseries_rollouts: {cfg.recording.timeseries_rollouts} must be >= 1 "
+        "or null (all rollouts)",
+    )
     if task == "workspace":
         return Job(task, arm, plain(cfg.metric.name), None, None)
     sim = cfg.sim

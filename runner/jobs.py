@@ -292,7 +292,14 @@ def _tracking(cfg: DictConfig, job: Job, rec):
             progress=progress,
         )
     steps, count = result.sigma_min.shape
-    metric_values = metric_function(job.metric)(arm.jacobian(result.q))  # (T+1, R)
+    metric_of = metric_function(job.metric)
+    metric_values = np.empty((steps, count))  # (T+1, R)
+    # Blocks of steps: the Jacobians of every step at once would be (T+1, R, 2, n) floats.
+    block = max(1, 2**18 // count)
+    for start in range(0, steps, block):
+        metric_values[start : start + block] = metric_of(
+            arm.jacobian(result.q[start : start + block])
+        )
     error_norm = result.error_norm  # (T+1, R)
     speed = np.abs(result.qdot).max(axis=-1)  # (T+1, R)
 
@@ -323,14 +330,19 @@ def _tracking(cfg: DictConfig, job: Job, rec):
         }
     )
 
+    limit = cfg.recording.timeseries_rollouts
+    in_table = list(range(count)) if limit is None else logged_rollouts(result, int(limit))
+    summary["in_timeseries"] = np.isin(np.arange(count), in_table)
+
     # Long table: rollout-major so that one rollout's rows are contiguous.
     def long(values: np.ndarray) -> np.ndarray:
+        values = values[:, in_table]
         return np.swapaxes(values, 0, 1).reshape(-1, *values.shape[2:])
 
     table = {
-        "rollout": np.repeat(np.arange(count, dtype=np.int32), steps),
-        "step": np.tile(np.arange(steps, dtype=np.int32), count),
-        "t": np.tile(result.t, count),
+        "rollout": np.repeat(np.asarray(in_table, dtype=np.int32), steps),
+        "step": np.tile(np.arange(steps, dtype=np.int32), len(in_table)),
+        "t": np.tile(result.t, len(in_table)),
     }
     q_long, qdot_long = long(result.q), long(result.qdot)
     for i in range(arm.dof):

@@ -160,8 +160,12 @@ class SimConfig:
 
 @dataclass
 class RecordingConfig:
-    #: rollouts whose full time series and arm animation go into run.rrd (all go to parquet)
+    #: rollouts whose full time series and arm animation go into run.rrd: the worst, the
+    #: best, then the first few (every rollout's outcome is in summary.parquet)
     max_rollouts: int = 8
+    #: rollouts whose full time series go into timeseries.parquet, chosen the same way;
+    #: null = all of them (1024 rollouts x 20000 steps is 20 million rows)
+    timeseries_rollouts: int | None = 64
 
 
 @dataclass

@@ -224,6 +224,18 @@ def test_recording_keeps_a_bounded_subset_of_rollouts(tmp_path):
     for r in (int(final.idxmin()), int(final.idxmax())):
         assert f"/tracking/world/arm/rollout_{r}" in animated
     assert len(pd.read_parquet(out / "timeseries.parquet")["rollout"].unique()) == 12
+    assert summary["in_timeseries"].all()
+
+
+def test_timeseries_table_keeps_a_bounded_subset_when_asked(tmp_path):
+    summary, out = run(tmp_path, "task=tracking", "arm=rr", "controller=task_space",
+                       "sim.duration=0.5", "sim.rollouts=12", "recording.timeseries_rollouts=3")
+    series = pd.read_parquet(out / "timeseries.parquet")
+    kept = sorted(series["rollout"].unique())
+    assert len(kept) == 3 and kept == sorted(summary.loc[summary["in_timeseries"], "rollout"])
+    final = summary["error_final"]
+    assert {int(final.idxmin()), int(final.idxmax())} <= set(kept)
+    assert len(series) == 3 * 51
 
 
 def test_bad_value_leaves_no_output(tmp_path):
