@@ -242,13 +242,22 @@ class Augmented(Controller):
             [self.task_velocity(arm, q, reference), np.zeros((q.shape[0], rows.shape[1]))],
             axis=-1,
         )  # (R, n)
-        u, sigma, vt = np.linalg.svd(augmented)  # (R, n, n), (R, n), (R, n, n)
-        sigma_min = sigma[:, -1]
-        damping = np.where(sigma_min < self.singular_tolerance, self.singular_tolerance, 0.0)
-        inverse_sigma = sigma / (sigma**2 + damping[:, None] ** 2)
-        # J_a = U Σ Vᵀ, so J_a⁻¹ v = V Σ⁻¹ Uᵀ v (damped where σ_min is tiny).
-        projected = np.einsum("rji,rj->ri", u, rhs) * inverse_sigma  # (R, n)
-        qdot = np.einsum("rik,ri->rk", vt, projected)
+        # σ_min from the eigenvalues of J_a J_aᵀ (a symmetric eigensolver is about twice as
+        # fast as a batched SVD of small matrices); its absolute error ~ε σ_max² is far below
+        # the tolerance it is compared with.
+        gram = augmented @ np.swapaxes(augmented, -1, -2)  # (R, n, n)
+        sigma_min = np.sqrt(np.maximum(np.linalg.eigvalsh(gram)[:, 0], 0.0))
+        singular = sigma_min < self.singular_tolerance
+        qdot = np.empty_like(rhs)
+        regular = ~singular
+        if regular.any():
+            # LU on J_a itself, not on J_a J_aᵀ, so the conditioning is not squared.
+            qdot[regular] = np.linalg.solve(augmented[regular], rhs[regular, :, None])[..., 0]
+        if singular.any():
+            # Damped: J_aᵀ (J_a J_aᵀ + λ² I)⁻¹ v, each 1/σ becomes σ/(σ² + λ²).
+            damped = gram[singular] + self.singular_tolerance**2 * np.eye(rows.shape[1] + 2)
+            weights = np.linalg.solve(damped, rhs[singular, :, None])  # (S, n, 1)
+            qdot[singular] = (np.swapaxes(augmented[singular], -1, -2) @ weights)[..., 0]
         return Command(qdot, sigma_min)
 
 
