@@ -43,28 +43,31 @@ STATUS_COLORS = {"ok": "#2ca02c", "singular": "#d62728", "diverged": "#000000"}
 
 
 # ---------------------------------------------------------------------- finding the tables
-def _is_report_sweep(path: Path) -> bool:
+def _report_presets(path: Path) -> int:
+    """How many distinct report presets the sweep at ``path`` ran (0: not a report sweep)."""
     summary = path / SUMMARY
     if not summary.is_file() or not job_directories(path):
-        return False
+        return 0
     overrides = pd.read_parquet(summary, columns=["overrides"])["overrides"].astype(str)
-    return bool(overrides.map(lambda text: bool(PRESET_PATTERN.search(text))).any())
+    found = {m.group(1) for m in map(PRESET_PATTERN.search, overrides) if m}
+    return len(found)
 
 
 def find_sweep(path: str | Path) -> Path:
-    """The report sweep at ``path``, or the newest one in the directories below it."""
+    """The report sweep at ``path``, or the one below it with the most report presets (the
+    newest of those): a sweep of a few presets with other settings does not shadow it."""
     path = Path(path)
-    if _is_report_sweep(path):
+    if _report_presets(path):
         return path
     candidates = [
         summary.parent for summary in path.glob("**/summary.parquet") if summary.parent != path
     ]
-    sweeps = [c for c in candidates if _is_report_sweep(c)]
-    if not sweeps:
+    counted = [(n, c) for c in candidates if (n := _report_presets(c))]
+    if not counted:
         raise FileNotFoundError(
             f"{path}: no sweep of report presets found; run `manip-run -m sweep=report` first"
         )
-    return max(sweeps, key=lambda p: (p / SUMMARY).stat().st_mtime)
+    return max(counted, key=lambda item: (item[0], (item[1] / SUMMARY).stat().st_mtime))[1]
 
 
 @dataclass(frozen=True)
@@ -508,6 +511,9 @@ def beyond_numbers(jobs: dict[str, ReportJob]) -> str:
                 f"{np.median(s.error_end[:, 2]):.2g} ({s.error_end[:, 2].max():.2g})",
                 _sci(float(np.median(task_drift))),
                 f"{np.median(s.joint_drift[:, 1]):.3g}",
+                f"{int((s.singular[:, 0] > 0).sum())} / {int((s.singular[:, 1] > 0).sum())} / "
+                f"{int(((s.singular[:, 1] > 0) & (s.singular[:, 0] == 0)).sum())}",
+                f"{int(s.near_singular.sum())} / {int(s.speed_jump.sum())}",
                 agreement,
             ]
         )
@@ -520,6 +526,8 @@ def beyond_numbers(jobs: dict[str, ReportJob]) -> str:
         "error t=2T median (max)",
         "task drift per cycle (median)",
         "joint drift cycle 2 (median)",
+        "starts with singular steps: cycle 1 / cycle 2 / only cycle 2",
+        "flagged steps: sigma_min < tol / speed jump",
         "algorithmic-singularity prediction vs outcome",
     ]
     return _table(header, rows)

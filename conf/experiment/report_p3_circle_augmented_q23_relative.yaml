@@ -1,0 +1,24 @@
+# @package _global_
+# Report, problem 3: the 3-link arm (unit links) on the circle, in relative joint angles q (constraint and potential on q instead of theta):
+# augmented task space with the constraint theta2' + theta3' = 0 (K = 5).
+# Report: jitter where the constraint cannot be met.
+# 16 start configurations on the first point of the path (samples of the self-motion, no
+# initial error), two cycles of 10 s.    manip-run experiment=report_p3_circle_augmented_q23_relative
+defaults:
+  - override /task: tracking
+  - override /arm: rrr
+  - override /trajectory: circle
+  - override /controller: augmented
+
+arm:
+  angle_convention: relative
+
+controller:
+  gain: 5.0
+  constraint: [[0.0, 1.0, 1.0]]
+
+sim:
+  dt: 0.01
+  duration: 20.0
+  rollouts: 16
+  initial_error: 0.0
