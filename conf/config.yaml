@@ -1,6 +1,9 @@
 # manip-run's primary config. Groups: task, arm, metric, trajectory, controller, experiment.
 defaults:
   - manip_schema
+  # Right after the schema: this file's values (seed, ...) are defaults that the groups and
+  # presets below may override, not the other way round.
+  - _self_
   - task: workspace
   - arm: rr
   - metric: isotropy
@@ -11,7 +14,6 @@ defaults:
   - override hydra/help: manip
   # Hydra's basic sweeper, with a cheaper check of the sweep before it starts (hydra_plugins/manip_sweeper)
   - override hydra/sweeper: fast
-  - _self_
 
 seed: 0
 

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
-from manip.arm import Arm
+from manip.arm import Arm, wrap_angle
 from manip.ellipses import manipulability_ellipses
 from manip.metrics import metric_function, singular_values
 from manip.simulation import Rollouts, configurations_reaching, simulate
@@ -367,6 +367,17 @@ def _tracking(cfg: DictConfig, job: Job, rec):
         }
     )
 
+    # Every rollout's start and outcome (a point each), whatever max_rollouts is.
+    start = arm.to_relative(q_initial)
+    start = np.where(arm.is_revolute, wrap_angle(start), start)  # joint variables
+    first, last = 0, arm.dof - 1
+    recording.log_outcomes(
+        rec,
+        start[:, [first, last]],
+        list(result.status),
+        summary["singular_steps"].to_numpy(),
+        (f"q{first + 1} at the start", f"q{last + 1} at the start (joint variable)"),
+    )
     shown = logged_rollouts(result, int(cfg.recording.max_rollouts))
     recording.log_paths(
         rec, result.x_desired[:, 0], np.swapaxes(result.x[:, shown], 0, 1), rollouts=shown

@@ -604,6 +604,43 @@ def log_time_series(
     rec.send_columns(entity, indexes=indexes, columns=rr.Scalars.columns(scalars=values))
 
 
+OUTCOMES_ROOT = f"{TRACKING_ROOT}/outcomes"
+OUTCOME_COLORS = {
+    "ok": np.array([44, 160, 44], dtype=np.uint8),
+    "singular": np.array([214, 39, 40], dtype=np.uint8),
+    "diverged": np.array([0, 0, 0], dtype=np.uint8),
+}
+
+
+def log_outcomes(
+    rec: rr.RecordingStream,
+    start: np.ndarray,
+    status: Sequence[str],
+    singular_steps: np.ndarray,
+    axis_names: tuple[str, str],
+) -> None:
+    """Every rollout's start, coloured by outcome: the map initial configuration → outcome.
+
+    ``start`` is ``(R, 2)``: two coordinates of each initial configuration (e.g. the first and
+    last joint angle), plotted at ``tracking/outcomes/world/map`` — green ok, red with
+    singular steps, black diverged — with a label per point. Static, one entity for all ``R``.
+    """
+    start = _as_points(start, "start")  # (R, 2)
+    colors = np.stack([OUTCOME_COLORS.get(s, MARKER_COLOR) for s in status])  # (R, 3)
+    labels = [
+        f"rollout {r}: {s} ({int(k)} singular steps)"
+        for r, (s, k) in enumerate(zip(status, singular_steps, strict=True))
+    ]
+    world = f"{OUTCOMES_ROOT}/world"
+    _log_y_up(rec, world)
+    rec.log(
+        f"{world}/map",
+        rr.Points2D(start, colors=colors, radii=rr.Radius.ui_points(3.0), labels=labels),
+        rr.AnyValues(x_axis=axis_names[0], y_axis=axis_names[1]),
+        static=True,
+    )
+
+
 # ---------------------------------------------------------------------------------------------
 # Blueprints
 # ---------------------------------------------------------------------------------------------
@@ -686,8 +723,17 @@ def tracking_blueprint(rollouts: Sequence[int]) -> rrb.Blueprint:
                 name=title,
             )
         )
+    outcomes = rrb.Spatial2DView(
+        origin=OUTCOMES_ROOT,
+        name="initial configuration → outcome (green ok, red singular steps, black diverged)",
+        background=rrb.Background(kind="SolidColor", color=NO_DATA_COLOR),
+    )
     return rrb.Blueprint(
-        rrb.Horizontal(spatial, rrb.Vertical(*plots), column_shares=[1.0, 1.0]),
+        rrb.Horizontal(
+            rrb.Vertical(spatial, outcomes, row_shares=[2.0, 1.0]),
+            rrb.Vertical(*plots),
+            column_shares=[1.0, 1.0],
+        ),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
         rrb.TimePanel(state="expanded", timeline=TIME_TIMELINE),

@@ -204,6 +204,7 @@ def test_tracking_job_writes_per_rollout_summary_and_timeseries(tmp_path):
         assert rows[f"/tracking/world/arm/rollout_{r}"] == steps
         assert f"/tracking/world/path/rollout_{r}" in entities
     assert "/tracking/world/path/desired" in entities
+    assert "/tracking/outcomes/world/map" in entities
     rerun_verify(out / "run.rrd")
 
 
