@@ -16,17 +16,20 @@ import traceback
 from pathlib import Path
 
 import hydra
-import pandas as pd
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from manip.errors import ManipError
+from runner.build import build_job
 from runner.callbacks import EXIT_BAD_INPUT
-from runner.jobs import JobContext, run_job
+from runner.context import JobContext
 from runner.schema import register_schemas
 from runner.sweep import FAILED_STATUSES, FINISHED_SWEEPS
 from runner.tables import SUMMARY, flatten_config, write_failure
+
+# runner.jobs (pandas, rerun: seconds to import) is imported only once the config has passed
+# its checks, so that a mistake is reported at once.
 
 log = logging.getLogger("manip-run")
 CONFIG_DIR = str(Path(__file__).resolve().parent.parent / "conf")
@@ -60,7 +63,10 @@ def hydra_task(cfg: DictConfig) -> None:
         total = os.environ.get("MANIP_SWEEP_JOBS", "?")
         log.info("job %d of %s: %s", context.job_number + 1, total, context.name)
     try:
-        summary = run_job(cfg, context)
+        job = build_job(cfg)
+        from runner.jobs import run_job
+
+        summary = run_job(cfg, context, job)
     except ManipError as error:
         _fail(context, cfg, str(error))
         if single_run:
@@ -81,7 +87,7 @@ def hydra_task(cfg: DictConfig) -> None:
     _print_job_summary(summary)
 
 
-def _print_job_summary(summary: pd.DataFrame) -> None:
+def _print_job_summary(summary) -> None:
     row = summary.iloc[0]
     if row["task"] == "workspace":
         log.info(
@@ -112,6 +118,8 @@ def main() -> None:
     hydra_task()
     failed = []
     for sweep_dir in FINISHED_SWEEPS:
+        import pandas as pd
+
         table = pd.read_parquet(sweep_dir / SUMMARY)
         bad = table[table["status"].isin(FAILED_STATUSES)].drop_duplicates("job_dir")
         failed.extend(

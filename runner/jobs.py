@@ -11,7 +11,6 @@ import dataclasses
 import json
 import logging
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +33,7 @@ from manip.workspace import (
 )
 from runner import recording
 from runner.build import Job, build_job, plain
+from runner.context import JobContext
 from runner.progress import progress_bar
 from runner.tables import (
     FAILURE,
@@ -50,26 +50,14 @@ APPLICATION_ID = "manip"
 log = logging.getLogger(__name__)
 
 
-@dataclass(frozen=True)
-class JobContext:
-    """What the launcher knows about a job: where it writes and how it was asked for."""
-
-    output_dir: Path
-    overrides: list[str] = field(default_factory=list)
-    job_number: int = 0
-
-    @property
-    def name(self) -> str:
-        return " ".join(self.overrides) if self.overrides else "defaults"
-
-
-def run_job(cfg: DictConfig, context: JobContext) -> pd.DataFrame:
+def run_job(cfg: DictConfig, context: JobContext, job: Job | None = None) -> pd.DataFrame:
     """Check the config, run the job it describes, write its files; returns the summary table.
 
-    Raises :class:`runner.build.ConfigError` before any work for a bad value.
+    Raises :class:`runner.build.ConfigError` before any work for a bad value. ``job`` is the
+    already built and checked job, if the caller has it.
     """
     started = time.perf_counter()
-    job = build_job(cfg)
+    job = build_job(cfg) if job is None else job
     config_columns = flatten_config(cfg)
     previous = finished_summary(context.output_dir, config_columns)
     if previous is not None:

@@ -14,13 +14,15 @@ import json
 import logging
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
 from runner.tables import FAILURE, SUMMARY, write_parquet
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 log = logging.getLogger(__name__)
 
@@ -55,6 +57,7 @@ def failure_row(record: dict[str, Any]) -> dict[str, Any]:
 
 def collect(sweep_dir: Path) -> pd.DataFrame:
     """Every job's summary rows (failed jobs as one failed row each), in job order."""
+    import pandas as pd  # here: Hydra loads this module for every run, sweep or not
     frames = []
     for job_dir in job_directories(sweep_dir):
         summary = job_dir / SUMMARY

@@ -8,10 +8,12 @@ import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
 from omegaconf import DictConfig, OmegaConf
+
+if TYPE_CHECKING:  # pandas costs seconds to import; a bad-input run must not wait for it
+    import pandas as pd
 
 SUMMARY = "summary.parquet"
 GRID = "grid.parquet"
