@@ -4,10 +4,10 @@
 #   manip-run -m sweep=report
 # Figures and the numbers of docs/reproduction.md from its tables:
 #   uv run --extra figures python -m runner.figures outputs/multirun --out docs/figures
-# The sweep directory is Hydra's default, outputs/multirun/<date>/<time>: conf/config.yaml sets
-# hydra.sweep.dir after this group (its _self_ comes last), so a value here would be ignored;
-# pass hydra.sweep.dir=... on the command line to choose it.
+# The sweep goes to outputs/multirun/report/<date>/<time> (hydra.sweep.dir=... to choose).
 hydra:
+  sweep:
+    dir: outputs/multirun/report/${now:%Y-%m-%d}/${now:%H-%M-%S}
   sweeper:
     params:
       experiment: >-
