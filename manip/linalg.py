@@ -46,21 +46,13 @@ def gram_determinant(jacobian: np.ndarray) -> np.ndarray:
     return determinant
 
 
-def gram_eigenvalues(jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues ``(λ_max, λ_min)`` of ``J Jᵀ``, i.e. the squared singular values of ``J``.
-
-    ``λ_max = (a + c)/2 + sqrt(((a − c)/2)² + b²)`` is free of cancellation; the small one
-    is taken as ``det / λ_max`` rather than ``(a + c)/2 − sqrt(...)``, which would lose all
-    its digits near a singularity.
-    """
-    lambda_max, determinant = gram_max_and_determinant(jacobian)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lambda_min = np.where(lambda_max > 0.0, determinant / lambda_max, 0.0)
-    return lambda_max, lambda_min
-
-
 def gram_max_and_determinant(jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``λ_max`` and ``det`` of ``J Jᵀ``, with ``det ≤ λ_max²`` (so ``λ_min ≤ λ_max``).
+
+    The eigenvalues of ``J Jᵀ`` are the squared singular values of ``J``.
+    ``λ_max = (a + c)/2 + sqrt(((a − c)/2)² + b²)`` is free of cancellation; the small one is
+    ``λ_min = det / λ_max`` rather than ``(a + c)/2 − sqrt(...)``, which would lose all its
+    digits near a singularity.
 
     The clamp only acts at an isotropic point, where rounding can put ``det / λ_max`` a hair
     above ``λ_max``.

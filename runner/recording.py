@@ -61,9 +61,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 __all__ = [
-    "HEATMAP_ENTITY",
     "NO_DATA_COLOR",
-    "NO_DATA_ENTITY",
     "TRACKING_ROOT",
     "TRACKING_SERIES",
     "TRACKING_WORLD",
@@ -93,8 +91,6 @@ WORKSPACE_WORLD = f"{WORKSPACE_ROOT}/world"
 TRACKING_ROOT = "tracking"
 TRACKING_WORLD = f"{TRACKING_ROOT}/world"
 
-HEATMAP_ENTITY = f"{WORKSPACE_WORLD}/heatmap"
-NO_DATA_ENTITY = f"{HEATMAP_ENTITY}/no_data"
 BOUNDARY_ENTITY = f"{WORKSPACE_WORLD}/boundary"
 ELLIPSES_ENTITY = f"{WORKSPACE_WORLD}/ellipses"
 ELLIPSE_AXES_ENTITY = f"{ELLIPSES_ENTITY}/axes"

@@ -5,7 +5,7 @@ import pytest
 
 from manip.arm import Arm, rp_arm, rr_arm, rrr_arm
 from manip.errors import ManipError
-from manip.linalg import gram_determinant, gram_eigenvalues
+from manip.linalg import gram_determinant, gram_max_and_determinant
 from manip.metrics import (
     METRICS,
     condition_number,
@@ -71,10 +71,10 @@ def test_metrics_match_svd_for_ill_conditioned_jacobians(n):
 
 def test_gram_eigenvalues_are_squared_singular_values_and_determinant_is_cauchy_binet():
     jacobian = random_jacobians(4, seed=7, shape=(20,))
-    lambda_max, lambda_min = gram_eigenvalues(jacobian)
+    lambda_max, determinant = gram_max_and_determinant(jacobian)
     eigenvalues = np.linalg.eigvalsh(jacobian @ np.swapaxes(jacobian, -1, -2))  # ascending
     np.testing.assert_allclose(lambda_max, eigenvalues[:, 1], rtol=1e-12)
-    np.testing.assert_allclose(lambda_min, eigenvalues[:, 0], rtol=1e-9)
+    np.testing.assert_allclose(determinant / lambda_max, eigenvalues[:, 0], rtol=1e-9)
     np.testing.assert_allclose(
         gram_determinant(jacobian),
         np.linalg.det(jacobian @ np.swapaxes(jacobian, -1, -2)),
