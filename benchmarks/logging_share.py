@@ -1,0 +1,179 @@
+"""Target 5: what writing the recording and the parquet files costs in a tracking job.
+
+One tracking job (``task=tracking``, the config's defaults: RR arm, circle, pseudoinverse,
+2000 steps) with 1024 rollouts runs in this process through ``runner.jobs.run_job``, with a
+timer around every function it calls (monkeypatched for the run, restored after). The
+logging share is
+
+    (open_recording + log_* + tracking_blueprint + save_recording + write_parquet) / job
+
+— everything that puts the results into ``run.rrd``, ``timeseries.parquet`` and
+``summary.parquet`` (goal: at most 15 %). A wider share adds building the pandas tables
+(``pd.DataFrame``). The fastest of the repeats is reported, with every phase.
+
+Then the recording is read back (``rerun.chunk.RrdReader``) to show what a viewer would
+get: how many rollouts have full time series and arm animations (bounded by
+``recording.max_rollouts``) and how many rollouts appear in it at all.
+
+Usage: ``uv run python benchmarks/logging_share.py [--quick] [--rollouts N] [--steps N]``.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
+
+from _bench import (
+    TimedPandas,
+    compose_config,
+    machine,
+    parser,
+    phase_timers,
+    print_phases,
+    seconds,
+    value_line,
+)
+
+DT = 0.01
+RECORDING_PREFIX = "recording: "
+PARQUET_PREFIX = "write_parquet "
+
+
+def run_with_phases(cfg, out: Path) -> tuple[dict[str, float], float]:
+    import runner.jobs as jobs
+    from runner import recording
+
+    patches = [
+        (jobs, "build_job", "build_job (config checks)"),
+        (jobs, "flatten_config", "flatten_config"),
+        (jobs, "initial_configurations", "initial_configurations"),
+        (jobs, "simulate", "simulate (the library rollouts)"),
+        (jobs, "logged_rollouts", "logged_rollouts"),
+        (jobs, "write_parquet", lambda frame, path: f"{PARQUET_PREFIX}{Path(path).name}"),
+    ]
+    for name in (
+        "open_recording",
+        "log_outcomes",
+        "log_paths",
+        "log_arm_animation",
+        "log_time_series",
+        "tracking_blueprint",
+        "save_recording",
+    ):
+        patches.append((recording, name, f"{RECORDING_PREFIX}{name}"))
+    with phase_timers(patches) as totals:
+        original_pd, original_metric = jobs.pd, jobs.metric_function
+        jobs.pd = TimedPandas(totals, "pd.DataFrame (summary, timeseries table)")
+
+        def timed_metric(name):
+            metric = original_metric(name)
+
+            def run(jacobian):
+                started = time.perf_counter()
+                try:
+                    return metric(jacobian)
+                finally:
+                    totals["metric over every step (not its Jacobian)"] += (
+                        time.perf_counter() - started
+                    )
+
+            return run
+
+        jobs.metric_function = timed_metric
+        try:
+            started = time.perf_counter()
+            jobs.run_job(cfg, jobs.JobContext(out))
+            total = time.perf_counter() - started
+        finally:
+            jobs.pd, jobs.metric_function = original_pd, original_metric
+    return dict(totals), total
+
+
+def describe_recording(path: Path, rollouts: int) -> None:
+    """What a viewer gets: entities, rows, which rollouts have series, per-rollout outcomes."""
+    from rerun.chunk import RrdReader
+
+    rows: Counter = Counter()
+    instances: Counter = Counter()  # the most instances of one component in a static chunk
+    entities: set[str] = set()
+    for chunk in RrdReader(path).stream():
+        entity = str(chunk.entity_path)
+        entities.add(entity)
+        if not chunk.is_static:
+            rows[entity] += chunk.num_rows
+            continue
+        batch = chunk.to_record_batch()
+        for column in batch.columns:
+            lengths = getattr(column, "value_lengths", None)
+            if lengths is not None and len(column):
+                instances[entity] = max(instances[entity], int(max(lengths().to_pylist() or [0])))
+    animated = {e for e in entities if e.startswith("/tracking/world/arm/rollout_")}
+    named = {int(m.group(1)) for e in entities if (m := re.search(r"rollout_(\d+)", e))}
+    print(
+        f"recording: {path.stat().st_size / 2**20:.1f} MiB, {len(entities)} entities, "
+        f"{sum(rows.values()):,} temporal rows; full series and arm animations for "
+        f"{len(animated)} rollouts ({sorted(named)})"
+    )
+    per_rollout = sorted(e for e, n in instances.items() if n == rollouts)
+    print(
+        f"    entities with one instance per rollout ({rollouts}): "
+        f"{', '.join(per_rollout) or 'none (no per-rollout outcomes for all rollouts)'}"
+    )
+
+
+def main() -> None:
+    args_parser = parser(__doc__.splitlines()[0])
+    args_parser.add_argument("--rollouts", type=int, default=None, help="batch size (1024)")
+    args_parser.add_argument("--steps", type=int, default=None, help="steps (2000)")
+    args_parser.add_argument(
+        "--job-override", action="append", default=[], help="extra override (repeatable)"
+    )
+    args = args_parser.parse_args()
+    rollouts = args.rollouts or (32 if args.quick else 1024)
+    steps = args.steps or (50 if args.quick else 2000)
+    repeats = args.repeats or (1 if args.quick else 3)
+    print(machine())
+    overrides = [
+        "task=tracking",
+        f"sim.rollouts={rollouts}",
+        f"sim.duration={steps * DT:g}",
+        f"sim.dt={DT}",
+        *args.job_override,
+    ]
+    cfg = compose_config(*overrides)
+    scratch = Path(tempfile.mkdtemp(prefix="manip-bench-logging-"))
+    try:
+        out = scratch / "job"
+        runs = []
+        for _ in range(repeats):
+            shutil.rmtree(out, ignore_errors=True)  # else the job finds itself finished
+            runs.append(run_with_phases(cfg, out))
+        phases, total = min(runs, key=lambda run: run[1])
+        print(f"job: {' '.join(overrides)}; fastest of {repeats} runs")
+        print_phases("phases", phases, total)
+        writing = sum(
+            v for k, v in phases.items() if k.startswith((RECORDING_PREFIX, PARQUET_PREFIX))
+        )
+        tables = sum(v for k, v in phases.items() if k.startswith("pd.DataFrame"))
+        print(
+            f"recording + parquet {seconds(writing)} of {seconds(total)}; with building the "
+            f"pandas tables {seconds(writing + tables)} ({100 * (writing + tables) / total:.1f} %)"
+        )
+        value_line(
+            5,
+            f"logging share (rrd + parquet) of a tracking job at {rollouts} rollouts",
+            100.0 * writing / total,
+            "<= 15",
+            "%",
+        )
+        describe_recording(out / "run.rrd", rollouts)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()

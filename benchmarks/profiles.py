@@ -1,0 +1,213 @@
+"""Profiles behind benchmarks/README.md's "what dominated": line_profiler and pyinstrument.
+
+Each subcommand profiles what a benchmark times, at the benchmark's size (``--quick``: tiny):
+
+    grid       line_profiler over task_space_grid and the IK / Jacobian / metric it calls
+    workspace  line_profiler over run_job and _workspace (1000 x 1000 job), pyinstrument tree
+    rollouts   line_profiler over simulate's step and the controller (``--controller``,
+               default augmented; ``--rollouts`` 1024, ``--duration`` 20 s = 2000 steps)
+    tracking   pyinstrument tree and line_profiler of a tracking job (``--rollouts`` 1024,
+               ``--duration`` 20 s, ``--override arm=rrr`` ...)
+    sweep      pyinstrument tree of a whole ``python -m runner -m`` sweep of tiny jobs
+
+Usage: ``uv run python benchmarks/profiles.py SUBCOMMAND [--quick]``; reports go to stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from _bench import ROOT, compose_config
+
+
+def line_profile(functions, run) -> str:
+    from line_profiler import LineProfiler
+
+    profiler = LineProfiler()
+    for function in functions:
+        profiler.add_function(function)
+    profiler.enable_by_count()
+    try:
+        run()
+    finally:
+        profiler.disable_by_count()
+    stream = io.StringIO()
+    profiler.print_stats(stream=stream, output_unit=1e-3, stripzeros=True)
+    return stream.getvalue()
+
+
+def tree_profile(run, interval: float = 0.001) -> str:
+    from pyinstrument import Profiler
+
+    profiler = Profiler(interval=interval)
+    profiler.start()
+    try:
+        run()
+    finally:
+        profiler.stop()
+    return profiler.output_text(unicode=True, color=False)
+
+
+def grid(args) -> None:
+    from manip import linalg, metrics, workspace
+    from manip.arm import Arm, rr_arm
+
+    arm = rr_arm()
+    resolution = 120 if args.quick else 1000
+    workspace.task_space_grid(arm, "isotropy", resolution)  # warm up
+    functions = [
+        workspace.task_space_grid,
+        Arm.inverse_kinematics_with_jacobian,
+        Arm._closed_form_ik,
+        Arm._jacobian_from_segments,
+        metrics.isotropy_index,
+        metrics._snapped,
+        linalg.gram_max_and_determinant,
+        linalg.gram,
+        linalg.gram_determinant,
+    ]
+    print(line_profile(functions, lambda: workspace.task_space_grid(arm, "isotropy", resolution)))
+
+
+def workspace_job(args) -> None:
+    import runner.jobs as jobs
+
+    resolution = 120 if args.quick else 1000
+    cfg = compose_config("task=workspace", f"grid.resolution={resolution}")
+    with tempfile.TemporaryDirectory() as directory:
+        out = Path(directory)
+        jobs.run_job(cfg, jobs.JobContext(out / "warm-up"))
+        print(
+            line_profile(
+                [jobs.run_job, jobs._workspace],
+                lambda: jobs.run_job(cfg, jobs.JobContext(out / "lines")),
+            )
+        )
+        print(tree_profile(lambda: jobs.run_job(cfg, jobs.JobContext(out / "tree"))))
+
+
+def rollouts(args) -> None:
+    from manip import controllers, linalg, metrics, simulation
+    from manip.arm import Arm
+    from runner.build import build_job, plain
+    from runner.jobs import initial_configurations
+
+    count, duration = (64, 0.5) if args.quick else (args.rollouts, args.duration)
+    arm_name = "rr" if args.controller in ("joint_space", "task_space") else "rrr"
+    cfg = compose_config(
+        "task=tracking",
+        f"arm={arm_name}",
+        f"controller={args.controller}",
+        f"sim.rollouts={count}",
+        f"sim.duration={duration}",
+    )
+    job = build_job(cfg)
+    q_initial = initial_configurations(cfg, job)
+
+    def run():
+        simulation.simulate(
+            job.arm,
+            job.trajectory,
+            job.controller,
+            q_initial,
+            dt=float(cfg.sim.dt),
+            duration=float(cfg.sim.duration),
+            integrator=plain(cfg.sim.integrator),
+        )
+
+    controller_class = type(job.controller)
+    functions = [
+        simulation.simulate,
+        controller_class.command,
+        controllers.Controller.task_velocity,
+        controllers._damped_where_singular,
+        Arm.jacobian,
+        Arm._jacobian_from_segments,
+        Arm.forward_kinematics,
+        metrics.singular_values,
+        linalg.damped_pseudoinverse_apply,
+        linalg.solve_gram,
+    ]
+    print(line_profile(functions, run))
+    print(tree_profile(run))
+
+
+def tracking(args) -> None:
+    import runner.jobs as jobs
+
+    count, duration = (32, 0.5) if args.quick else (args.rollouts, args.duration)
+    cfg = compose_config(
+        "task=tracking", f"sim.rollouts={count}", f"sim.duration={duration}", *args.override
+    )
+    with tempfile.TemporaryDirectory() as directory:
+        out = Path(directory)
+        jobs.run_job(
+            compose_config("task=tracking", "sim.duration=0.1"), jobs.JobContext(out / "w")
+        )
+        print(tree_profile(lambda: jobs.run_job(cfg, jobs.JobContext(out / "tree"))))
+        print(
+            line_profile(
+                [jobs.run_job, jobs._tracking],
+                lambda: jobs.run_job(cfg, jobs.JobContext(out / "lines")),
+            )
+        )
+
+
+def sweep(args) -> None:
+    jobs = 3 if args.quick else 100
+    with tempfile.TemporaryDirectory() as directory:
+        report = Path(directory) / "sweep.txt"
+        command = [
+            sys.executable,
+            "-m",
+            "pyinstrument",
+            "--interval=0.005",
+            "--show=*/hydra/*",
+            "--show=*/hydra_plugins/*",
+            "-r",
+            "text",
+            "--no-color",
+            "-o",
+            str(report),
+            "-m",
+            "runner",
+            "-m",
+            f"seed=range({jobs})",
+            "grid.resolution=5",
+            f"hydra/sweeper={args.sweeper}",
+            f"hydra.sweep.dir={Path(directory) / 'sweep'}",
+        ]
+        subprocess.run(command, cwd=ROOT, check=True, capture_output=True)
+        print(report.read_text())
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "what", choices=["grid", "workspace", "rollouts", "tracking", "sweep"], help="profile"
+    )
+    parser.add_argument("--quick", action="store_true", help="tiny sizes")
+    parser.add_argument("--controller", default="augmented", help="rollouts: the controller")
+    parser.add_argument("--sweeper", default="basic", help="sweep: hydra/sweeper option")
+    parser.add_argument("--rollouts", type=int, default=1024, help="rollouts, tracking: batch")
+    parser.add_argument("--duration", type=float, default=20.0, help="rollouts, tracking: s")
+    parser.add_argument(
+        "--override", action="append", default=[], help="tracking: extra override (repeatable)"
+    )
+    args = parser.parse_args()
+    {
+        "grid": grid,
+        "workspace": workspace_job,
+        "rollouts": rollouts,
+        "tracking": tracking,
+        "sweep": sweep,
+    }[args.what](args)
+
+
+if __name__ == "__main__":
+    main()

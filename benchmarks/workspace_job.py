@@ -1,0 +1,185 @@
+"""Target 3: a whole workspace job against the library-level field.
+
+The job is ``runner.jobs.run_job`` in this process on a config from Hydra's ``compose``
+(everything ``manip-run`` does for one job but the Hydra launch: the grid, ellipses,
+``run.rrd``, ``grid.parquet``, ``summary.parquet``). Its marginal cost per grid point,
+
+    (t_job(1000²) − t_job(250²)) / (1000² − 250²),
+
+is compared with the library field alone, ``task_space_grid(arm, metric, 1000)`` / 1000²,
+timed beside it (goal: at most 2x). The peak memory of the 1000 x 1000 job is the peak
+resident size of a child process that composes and runs only that job (goal: under 1 GiB;
+``VmHWM``, see ``_bench.peak_rss_mib`` for why not ``ru_maxrss``). A per-phase
+breakdown of the large job (timers wrapped around the functions ``run_job`` calls) follows.
+
+Usage: ``uv run python benchmarks/workspace_job.py [--quick] [--high N] [--low N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from _bench import (
+    ROOT,
+    TimedPandas,
+    compose_config,
+    interleaved_min,
+    machine,
+    parser,
+    peak_rss_mib,
+    phase_timers,
+    print_phases,
+    ratio_line,
+    seconds,
+    value_line,
+)
+
+OVERRIDES = ["task=workspace", "arm=rr", "metric=isotropy"]
+
+
+def job_config(resolution: int):
+    return compose_config(*OVERRIDES, f"grid.resolution={resolution}")
+
+
+def child(resolution: int) -> None:
+    """Run one job of ``resolution``² points in this (fresh) process; print its peak RSS."""
+    from runner.jobs import JobContext, run_job
+
+    cfg = job_config(resolution)
+    before = peak_rss_mib()
+    with tempfile.TemporaryDirectory() as directory:
+        started = time.perf_counter()
+        run_job(cfg, JobContext(Path(directory) / "job"))
+        elapsed = time.perf_counter() - started
+    print(json.dumps({"peak_mib": peak_rss_mib(), "before_mib": before, "seconds": elapsed}))
+
+
+def measure_child(resolution: int) -> dict:
+    result = subprocess.run(
+        [sys.executable, __file__, "--child", str(resolution)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+def phases_of_job(cfg, out: Path) -> tuple[dict[str, float], float]:
+    """One run of the job with a timer around each function it calls."""
+    import runner.jobs as jobs
+    from runner import recording
+
+    patches = [
+        (jobs, "build_job", "build_job (config checks)"),
+        (jobs, "flatten_config", "flatten_config"),
+        (jobs, "task_space_grid", "task_space_grid (the library field)"),
+        (jobs, "metric_extrema", "metric_extrema"),
+        (jobs, "_ellipse_configurations", "ellipse configurations"),
+        (jobs, "manipulability_ellipses", "manipulability_ellipses"),
+        (jobs, "write_parquet", lambda frame, path: f"write_parquet {Path(path).name}"),
+        (recording, "open_recording", "recording: open_recording"),
+        (recording, "log_heatmap", "recording: log_heatmap"),
+        (recording, "log_boundary", "recording: log_boundary"),
+        (recording, "log_ellipses", "recording: log_ellipses"),
+        (recording, "log_arm_poses", "recording: log_arm_poses"),
+        (recording, "log_points", "recording: log_points"),
+        (recording, "workspace_blueprint", "recording: workspace_blueprint"),
+        (recording, "save_recording", "recording: save_recording (rrd write)"),
+    ]
+    with phase_timers(patches) as totals:
+        original_pd = jobs.pd
+        jobs.pd = TimedPandas(totals, "pd.DataFrame (summary, grid table)")
+        try:
+            started = time.perf_counter()
+            jobs.run_job(cfg, jobs.JobContext(out))
+            total = time.perf_counter() - started
+        finally:
+            jobs.pd = original_pd
+    return dict(totals), total
+
+
+def main() -> None:
+    args_parser = parser(__doc__.splitlines()[0])
+    args_parser.add_argument("--high", type=int, default=None, help="large grid (points/axis)")
+    args_parser.add_argument("--low", type=int, default=None, help="small grid (points/axis)")
+    args_parser.add_argument("--child", type=int, default=None, help=argparse.SUPPRESS)
+    args = args_parser.parse_args()
+    if args.child is not None:
+        child(args.child)
+        return
+    high = args.high or (120 if args.quick else 1000)
+    low = args.low or (30 if args.quick else 250)
+    repeats = args.repeats or (2 if args.quick else 7)
+    print(machine())
+
+    from manip.workspace import task_space_grid
+    from runner.build import build_job
+    from runner.jobs import JobContext, run_job
+
+    cfg_high, cfg_low = job_config(high), job_config(low)
+    arm, metric = build_job(cfg_high).arm, build_job(cfg_high).metric
+    scratch = Path(tempfile.mkdtemp(prefix="manip-bench-workspace-"))
+    try:
+        out = scratch / "job"
+
+        def clean() -> None:
+            # A job skips itself when its directory holds a finished summary of the same config.
+            shutil.rmtree(out, ignore_errors=True)
+
+        sides = {
+            "job high": lambda: run_job(cfg_high, JobContext(out)),
+            "job low": lambda: run_job(cfg_low, JobContext(out)),
+            "field": lambda: task_space_grid(arm, metric, high),
+        }
+        for run in sides.values():  # warm up: first rerun log call, imports, page faults
+            run()
+            clean()
+        best = interleaved_min(sides, repeats, between=clean)
+        runs = []
+        for _ in range(min(repeats, 3)):  # the phases of the fastest of a few runs
+            runs.append(phases_of_job(cfg_high, out))
+            clean()
+        phases, total = min(runs, key=lambda run: run[1])
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+    points_high, points_low = high * high, low * low
+    marginal = (best["job high"] - best["job low"]) / (points_high - points_low)
+    library = best["field"] / points_high
+    print(
+        f"job {high} x {high}: {seconds(best['job high'])}, job {low} x {low}: "
+        f"{seconds(best['job low'])}, library field {high} x {high}: {seconds(best['field'])} "
+        f"(min of {repeats} interleaved repeats)"
+    )
+    print(
+        f"marginal job cost {marginal * 1e9:.0f} ns a point, library field "
+        f"{library * 1e9:.0f} ns a point"
+    )
+    ratio_line(
+        3, "workspace job marginal cost per point / library field", marginal / library, "<= 2"
+    )
+    print_phases(f"phases of one {high} x {high} job", phases, total)
+
+    memory = measure_child(high)
+    line = (
+        f"peak RSS of a child running the {high} x {high} job: {memory['peak_mib']:.0f} MiB "
+        f"(after imports and config: {memory['before_mib']:.0f} MiB"
+    )
+    if not args.quick:  # one more interpreter start, skipped in CI
+        line += f"; a 5 x 5 job peaks at {measure_child(5)['peak_mib']:.0f} MiB"
+    print(line + ")")
+    value_line(
+        3, f"peak memory of the {high} x {high} workspace job", memory["peak_mib"], "< 1024", "MiB"
+    )
+
+
+if __name__ == "__main__":
+    main()
