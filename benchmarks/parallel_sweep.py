@@ -52,7 +52,7 @@ def same_tables(left: Path, right: Path) -> bool:
 
 def main() -> None:
     args = parser(__doc__.splitlines()[0]).parse_args()
-    jobs, duration = (2, 0.2) if args.quick else (8, 20.0)
+    jobs, duration = (2, 0.2) if args.quick else (8, 40.0)
     repeats = args.repeats or (1 if args.quick else 2)
     print(machine())
     print(f"{jobs} jobs, tracking rrr nullspace, sim.duration={duration} s, {os.cpu_count()} cores")
