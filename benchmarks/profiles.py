@@ -94,8 +94,8 @@ def workspace_job(args) -> None:
 def rollouts(args) -> None:
     from manip import controllers, linalg, metrics, simulation
     from manip.arm import Arm
-    from runner.build import build_job, plain
-    from runner.jobs import initial_configurations
+    from runner.build import build_job
+    from runner.jobs import initial_configurations, simulate_job
 
     count, duration = (64, 0.5) if args.quick else (args.rollouts, args.duration)
     arm_name = "rr" if args.controller in ("joint_space", "task_space") else "rrr"
@@ -110,15 +110,7 @@ def rollouts(args) -> None:
     q_initial = initial_configurations(cfg, job)
 
     def run():
-        simulation.simulate(
-            job.arm,
-            job.trajectory,
-            job.controller,
-            q_initial,
-            dt=float(cfg.sim.dt),
-            duration=float(cfg.sim.duration),
-            integrator=plain(cfg.sim.integrator),
-        )
+        simulate_job(cfg, job, q_initial)
 
     controller_class = type(job.controller)
     functions = [

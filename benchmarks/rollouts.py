@@ -65,25 +65,15 @@ def tracking_config(rollouts: int, steps: int, *extra: str):
 
 def library_case(arm_name: str, controller: str, rollouts: int, steps: int):
     """A zero-argument function that runs ``simulate`` once for this case (set up here)."""
-    from manip.simulation import simulate
-    from runner.build import build_job, plain
-    from runner.jobs import initial_configurations
+    from runner.build import build_job
+    from runner.jobs import initial_configurations, simulate_job
 
     cfg = tracking_config(rollouts, steps, f"arm={arm_name}", f"controller={controller}")
     job = build_job(cfg)
     q_initial = initial_configurations(cfg, job)
 
     def run():
-        return simulate(
-            job.arm,
-            job.trajectory,
-            job.controller,
-            q_initial,
-            dt=float(cfg.sim.dt),
-            duration=float(cfg.sim.duration),
-            integrator=plain(cfg.sim.integrator),
-            speed_jump=float(cfg.sim.speed_jump),
-        )
+        return simulate_job(cfg, job, q_initial)
 
     return run
 

@@ -11,6 +11,7 @@ import dataclasses
 import json
 import logging
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -264,21 +265,31 @@ def logged_rollouts(rollouts: Rollouts, limit: int) -> list[int]:
     return sorted(list(dict.fromkeys(priority))[:limit])
 
 
+def simulate_job(
+    cfg: DictConfig,
+    job: Job,
+    q_initial: np.ndarray,
+    progress: Callable[[int, int], None] | None = None,
+) -> Rollouts:
+    """:func:`manip.simulation.simulate` with the ``sim.*`` settings of ``cfg``."""
+    return simulate(
+        job.arm,
+        job.trajectory,
+        job.controller,
+        q_initial,
+        dt=float(cfg.sim.dt),
+        duration=float(cfg.sim.duration),
+        integrator=plain(cfg.sim.integrator),
+        speed_jump=float(cfg.sim.speed_jump),
+        progress=progress,
+    )
+
+
 def _tracking(cfg: DictConfig, job: Job, rec):
     arm = job.arm
     q_initial = initial_configurations(cfg, job)
     with progress_bar(f"simulating {len(q_initial)} rollout(s)", "step") as progress:
-        result = simulate(
-            arm,
-            job.trajectory,
-            job.controller,
-            q_initial,
-            dt=float(cfg.sim.dt),
-            duration=float(cfg.sim.duration),
-            integrator=plain(cfg.sim.integrator),
-            speed_jump=float(cfg.sim.speed_jump),
-            progress=progress,
-        )
+        result = simulate_job(cfg, job, q_initial, progress)
     steps, count = result.sigma_min.shape
     metric_of = metric_function(job.metric)
     metric_values = np.empty((steps, count))  # (T+1, R)
