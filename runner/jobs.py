@@ -152,30 +152,25 @@ def _workspace(cfg: DictConfig, job: Job, rec):
     resolution = int(cfg.grid.resolution)
     grid = _task_grid(cfg, arm, metric, resolution)
     if grid is not None:
-        low, high = metric_extrema(grid.values, grid.points, grid.q)
         heat_map = grid.values
         x_axis, y_axis = grid.x_axis, grid.y_axis
-        reachable = grid.reachable
-        table = {"x": grid.points[reachable][:, 0], "y": grid.points[reachable][:, 1]}
-        for i in range(arm.dof):
-            table[f"q{i + 1}"] = grid.q[reachable][:, i]
-        table[metric] = grid.values[reachable]
-        values = grid.values[reachable]
+        # The reachable nodes, gathered once for every column.
+        index = np.flatnonzero(grid.reachable.ravel())
+        points = grid.points.reshape(-1, 2)[index]
+        q = grid.q.reshape(-1, arm.dof)[index]
+        values = grid.values.ravel()[index]
         samples = "task_grid" if arm.dof == 2 else "task_grid_best_over_self_motion"
     else:
         # Neither closed-form IK nor a revolute self-motion: sample the joint space.
         samples_grid = joint_space_grid(arm, metric, int(cfg.grid.joint_resolution))
-        low, high = metric_extrema(samples_grid.values, samples_grid.points, samples_grid.q)
+        points, q, values = samples_grid.points, samples_grid.q, samples_grid.values
         x_axis, y_axis = square_axes(arm, resolution)
-        heat_map = bin_to_task_grid(
-            samples_grid.points, samples_grid.values, x_axis, y_axis, reduce="max"
-        )
-        table = {"x": samples_grid.points[:, 0], "y": samples_grid.points[:, 1]}
-        for i in range(arm.dof):
-            table[f"q{i + 1}"] = samples_grid.q[:, i]
-        table[metric] = samples_grid.values
-        values = samples_grid.values
+        heat_map = bin_to_task_grid(points, values, x_axis, y_axis, reduce="max")
         samples = "joint_grid"
+    low, high = metric_extrema(values, points, q)
+    table = {"x": points[:, 0], "y": points[:, 1]}
+    table.update({f"q{i + 1}": q[:, i] for i in range(arm.dof)})
+    table[metric] = values
     ellipse_q = _ellipse_configurations(cfg, arm, metric)
     ellipses = manipulability_ellipses(arm, ellipse_q, scale=float(cfg.grid.ellipse_scale))
 
