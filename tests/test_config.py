@@ -146,3 +146,33 @@ def test_value_checks_name_the_key(overrides, key):
 def test_absolute_convention_is_passed_to_the_arm():
     job = build_job(compose_config("arm.angle_convention=absolute"))
     assert job.arm.angle_convention == "absolute"
+
+
+@pytest.mark.parametrize("launcher", ["submitit_slurm", "submitit_local"])
+def test_submitit_launchers_carry_manips_defaults_and_the_plugins_keys(launcher):
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(
+            "config",
+            overrides=[f"hydra/launcher={launcher}", "hydra.launcher.timeout_min=30"],
+            return_hydra_config=True,
+        )
+    settings = cfg.hydra.launcher
+    assert settings.timeout_min == 30
+    assert settings.cpus_per_task == 1
+    assert settings.submitit_folder == f"{cfg.hydra.sweep.dir}/.submitit/%j"
+    if launcher == "submitit_slurm":
+        assert settings._target_.endswith("SlurmLauncher")
+        assert settings.partition is None and settings.array_parallelism == 64
+        assert settings.mem_gb == 4 and "qos" in settings  # the plugin's own keys stay
+    else:
+        assert settings._target_.endswith("LocalLauncher")
+
+
+def test_submitit_launcher_keys_are_type_checked():
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        with pytest.raises(ConfigCompositionException, match="timeout_min"):
+            compose(
+                "config",
+                overrides=["hydra/launcher=submitit_slurm", "hydra.launcher.timeout_min=soon"],
+                return_hydra_config=True,
+            )
