@@ -54,22 +54,21 @@ def tree_profile(run, interval: float = 0.001) -> str:
 
 
 def grid(args) -> None:
+    from manip import arm as arm_module
     from manip import linalg, metrics, workspace
-    from manip.arm import Arm, rr_arm
+    from manip.arm import rr_arm
 
     arm = rr_arm()
     resolution = 120 if args.quick else 1000
     workspace.task_space_grid(arm, "isotropy", resolution)  # warm up
     functions = [
         workspace.task_space_grid,
-        Arm.inverse_kinematics_with_jacobian,
-        Arm._closed_form_ik,
-        Arm._jacobian_from_segments,
-        metrics.isotropy_index,
-        metrics._snapped,
-        linalg.gram_max_and_determinant,
-        linalg.gram,
-        linalg.gram_determinant,
+        workspace._rr_block,
+        arm_module.rr_elbow,
+        arm_module.rr_shoulder,
+        linalg.gram_max,
+        metrics.snapped_determinant,
+        metrics._isotropy,
     ]
     print(line_profile(functions, lambda: workspace.task_space_grid(arm, "isotropy", resolution)))
 

@@ -332,38 +332,14 @@ class Arm:
             pair = [bearing, zero] if a2 == 0.0 else [zero, bearing]
             q_relative = np.stack([wrap_angle(pair[0]), wrap_angle(pair[1])], axis=-1)
         elif self.joints == "RR":
-            # In-place arithmetic where it is free: this branch is the hot loop of a
-            # workspace grid, and each temporary is a pass over memory.
             r_sq = px * px
             r_sq += py * py
-            cos_q2 = r_sq - (a1 * a1 + a2 * a2)
-            cos_q2 *= 1.0 / (2.0 * a1 * a2)
-            np.clip(cos_q2, -1.0, 1.0, out=cos_q2)
-            # Reachability on the radius, not on cos q2: for a very short link the division
-            # above magnifies rounding in the numerator far beyond any fixed slack.
-            slack = tolerance * (a1 + a2)
-            low, high = max(abs(a1 - a2) - slack, 0.0), a1 + a2 + slack
-            reachable = (r_sq >= low * low) & (r_sq <= high * high)
-            q2 = np.arccos(cos_q2)
-            sin_q2 = 1.0 - cos_q2 * cos_q2
-            np.sqrt(sin_q2, out=sin_q2)
-            if sign < 0:
-                np.negative(q2, out=q2)
-                np.negative(sin_q2, out=sin_q2)
-                # arccos gives q2 in [−π, π]; the convention is (−π, π].
-                q2[q2 == -np.pi] = np.pi
-            # q1 = atan2(y, x) − atan2(k2, k1) as one atan2 of the rotated target: the
-            # (unnormalised) cosine and sine of q1 are u and v.
-            k1 = a2 * cos_q2
-            k1 += a1
-            k2 = a2 * sin_q2
-            u = k1 * px
-            u += k2 * py
-            v = k1 * py
-            v -= k2 * px
+            cos_q2, sin_q2, q2, reachable = rr_elbow(r_sq, a1, a2, sign, tolerance)
             q_relative = np.empty((*px.shape, 2))
-            np.arctan2(v, u, out=q_relative[..., 0])
             q_relative[..., 1] = q2
+            u, v = rr_shoulder(px, py, cos_q2, sin_q2, a1, a2, out=q_relative[..., 0])
+            # |(u, v)| = |k| r, and |k| = r on the workspace: the norm is the one place where
+            # an unreachable (clipped) target differs, so it is computed, not assumed.
             norm = u * u
             norm += v * v
             np.sqrt(norm, out=norm)
@@ -465,6 +441,66 @@ class Arm:
         q = np.where(self.is_revolute, wrap_angle(q), q)
         error = np.linalg.norm(x - self.forward_kinematics(q), axis=-1)
         return q, (error <= tolerance * scale) & self.within_limits(q)
+
+
+
+# The RR arm's closed-form IK in two halves, on 1-D (or broadcastable) arrays, shared by
+# Arm.inverse_kinematics and the workspace grid (manip.workspace), which needs only the elbow
+# for the metric. In-place arithmetic where it is free: this is the hot loop of a workspace
+# grid, and each temporary is a pass over memory.
+def rr_elbow(
+    r_sq: np.ndarray, a1: float, a2: float, sign: float, tolerance: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``cos q₂, sin q₂, q₂`` and ``reachable`` of an RR arm (``a₁ a₂ > 0``) for ``r² = |x|²``.
+
+    ``cos q₂ = (r² − a₁² − a₂²) / (2 a₁ a₂)`` (clipped to [−1, 1], so an unreachable target
+    gets the nearest boundary solution); ``sign = −1`` takes ``q₂ ≤ 0`` (elbow up).
+    ``r_sq`` is overwritten.
+    """
+    cos_q2 = r_sq - (a1 * a1 + a2 * a2)
+    cos_q2 *= 1.0 / (2.0 * a1 * a2)
+    np.clip(cos_q2, -1.0, 1.0, out=cos_q2)
+    # Reachability on the radius, not on cos q2: for a very short link the division above
+    # magnifies rounding in the numerator far beyond any fixed slack.
+    slack = tolerance * (a1 + a2)
+    low, high = max(abs(a1 - a2) - slack, 0.0), a1 + a2 + slack
+    reachable = r_sq >= low * low
+    reachable &= r_sq <= high * high
+    q2 = np.arccos(cos_q2)
+    sin_q2 = np.multiply(cos_q2, cos_q2, out=r_sq)
+    np.subtract(1.0, sin_q2, out=sin_q2)
+    np.sqrt(sin_q2, out=sin_q2)
+    if sign < 0:
+        np.negative(q2, out=q2)
+        np.negative(sin_q2, out=sin_q2)
+        # arccos gives q2 in [−π, π]; the convention is (−π, π].
+        q2[q2 == -np.pi] = np.pi
+    return cos_q2, sin_q2, q2, reachable
+
+
+def rr_shoulder(
+    px: np.ndarray,
+    py: np.ndarray,
+    cos_q2: np.ndarray,
+    sin_q2: np.ndarray,
+    a1: float,
+    a2: float,
+    out: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``q₁ = atan2(y, x) − atan2(k₂, k₁)`` with ``k = (a₁ + a₂ cos q₂, a₂ sin q₂)``, written to
+    ``out``, as one atan2 of the target turned back by the elbow's angle; returns that turned
+    target ``(u, v) = |k| r (cos q₁, sin q₁)``. ``px, py`` broadcast against ``cos_q2``.
+    """
+    k1 = a2 * cos_q2
+    k1 += a1
+    k2 = a2 * sin_q2
+    u = k1 * px
+    u += k2 * py
+    v = np.multiply(k1, py, out=k1)
+    v -= k2 * px
+    np.arctan2(v, u, out=out)
+    out[out == -np.pi] = np.pi  # atan2(−0, u < 0) = −π; the convention is (−π, π]
+    return u, v
 
 
 def _limit_grid(arm: Arm, points_per_joint: int) -> np.ndarray:

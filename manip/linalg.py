@@ -57,11 +57,23 @@ def gram_max_and_determinant(jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarr
     The clamp only acts at an isotropic point, where rounding can put ``det / λ_max`` a hair
     above ``λ_max``.
     """
-    a, b, c = gram(jacobian)
-    half_difference = 0.5 * (a - c)
-    lambda_max = 0.5 * (a + c) + np.sqrt(half_difference * half_difference + b * b)
+    lambda_max = gram_max(*gram(jacobian))
     determinant = np.minimum(gram_determinant(jacobian), lambda_max * lambda_max)
     return lambda_max, determinant
+
+
+def gram_max(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """``λ_max = (a + c)/2 + sqrt(((a − c)/2)² + b²)`` of ``[[a, b], [b, c]]``, any shape.
+
+    A sum of non-negative terms: no cancellation, unlike ``tr/2 + sqrt(tr²/4 − det)``,
+    which loses half the digits at an isotropic point.
+    """
+    half_difference = 0.5 * (a - c)
+    half_difference *= half_difference
+    half_difference += b * b
+    lambda_max = np.sqrt(half_difference)
+    lambda_max += 0.5 * (a + c)
+    return lambda_max
 
 
 def solve_gram(

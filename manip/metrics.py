@@ -30,20 +30,19 @@ MetricName = Literal["isotropy", "yoshikawa", "condition", "sigma_min"]
 SINGULAR_FLOOR = 8.0 * np.finfo(float).eps
 
 
-def _snapped(jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``λ_max`` and ``det(J Jᵀ)``, the latter 0 where ``σ_min ≤ 8 ε σ_max``.
+def snapped_determinant(lambda_max: np.ndarray, determinant: np.ndarray) -> np.ndarray:
+    """``det(J Jᵀ)``, set to 0 where ``σ_min ≤ 8 ε σ_max`` (no digit of ``σ_min`` significant).
 
     ``σ_min = √(det / λ_max)`` and ``σ_max = √λ_max``, so the floor on ``σ_min`` is
     ``det ≤ (8 ε λ_max)²`` — checked without a square root.
     """
-    lambda_max, determinant = gram_max_and_determinant(jacobian)
     floor = SINGULAR_FLOOR * lambda_max
-    return lambda_max, np.where(determinant <= floor * floor, 0.0, determinant)
+    return np.where(determinant <= floor * floor, 0.0, determinant)
 
 
-def singular_values(jacobian: np.ndarray) -> np.ndarray:
-    """``(σ₁, σ₂)``, largest first, of ``J: (..., 2, n)``; returns ``(..., 2)``."""
-    lambda_max, determinant = _snapped(jacobian)
+# Each metric is a function of the two invariants of J Jᵀ, λ_max and det (snapped), so that a
+# caller that has them in closed form (manip.workspace for the RR arm) skips the Jacobian.
+def _singular_values(lambda_max: np.ndarray, determinant: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         lambda_min = np.where(lambda_max > 0.0, determinant / lambda_max, 0.0)
     # At an isotropic point the division may round a hair above λ_max.
@@ -51,34 +50,59 @@ def singular_values(jacobian: np.ndarray) -> np.ndarray:
     return np.stack([np.sqrt(lambda_max), np.sqrt(lambda_min)], axis=-1)
 
 
-def isotropy_index(jacobian: np.ndarray) -> np.ndarray:
-    """``σ_min / σ_max = √det / λ_max`` of ``J: (..., 2, n)``; 0 for a zero Jacobian."""
-    lambda_max, determinant = _snapped(jacobian)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(lambda_max > 0.0, np.sqrt(determinant) / lambda_max, 0.0)
+def _isotropy(lambda_max: np.ndarray, determinant: np.ndarray) -> np.ndarray:
+    ratio = np.sqrt(determinant, out=np.empty(np.shape(determinant)))  # an array, even 0-d
+    # Where λ_max = 0 (a zero Jacobian) det ≤ λ_max² is 0 too, so the ratio is left at √0 = 0.
+    np.divide(ratio, lambda_max, out=ratio, where=lambda_max > 0.0)
     # At an isotropic point (det = λ_max²) rounding may give one ulp above 1.
-    return np.minimum(ratio, 1.0)
+    return np.minimum(ratio, 1.0, out=ratio)
 
 
-def yoshikawa_manipulability(jacobian: np.ndarray) -> np.ndarray:
-    """``√det(J Jᵀ) = σ₁ σ₂`` of ``J: (..., 2, n)``. Returns ``(...)``."""
-    return np.sqrt(_snapped(jacobian)[1])
+def _yoshikawa(lambda_max: np.ndarray, determinant: np.ndarray) -> np.ndarray:
+    return np.sqrt(determinant)
 
 
-def condition_number(jacobian: np.ndarray) -> np.ndarray:
-    """``σ_max / σ_min = λ_max / √det`` of ``J: (..., 2, n)``; ``inf`` at a singularity."""
-    lambda_max, determinant = _snapped(jacobian)
+def _condition(lambda_max: np.ndarray, determinant: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         condition = np.where(determinant > 0.0, lambda_max / np.sqrt(determinant), np.inf)
     return np.maximum(condition, 1.0)  # one ulp below 1 at an isotropic point
 
 
-def smallest_singular_value(jacobian: np.ndarray) -> np.ndarray:
-    """``σ_min = √(det / λ_max)`` of ``J: (..., 2, n)``. Returns ``(...)``."""
-    lambda_max, determinant = _snapped(jacobian)
+def _sigma_min(lambda_max: np.ndarray, determinant: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         lambda_min = np.where(lambda_max > 0.0, determinant / lambda_max, 0.0)
     return np.sqrt(np.minimum(lambda_min, lambda_max))
+
+
+def _invariants(jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``λ_max`` and the snapped ``det`` of ``J Jᵀ`` for ``J: (..., 2, n)``."""
+    lambda_max, determinant = gram_max_and_determinant(jacobian)
+    return lambda_max, snapped_determinant(lambda_max, determinant)
+
+
+def singular_values(jacobian: np.ndarray) -> np.ndarray:
+    """``(σ₁, σ₂)``, largest first, of ``J: (..., 2, n)``; returns ``(..., 2)``."""
+    return _singular_values(*_invariants(jacobian))
+
+
+def isotropy_index(jacobian: np.ndarray) -> np.ndarray:
+    """``σ_min / σ_max = √det / λ_max`` of ``J: (..., 2, n)``; 0 for a zero Jacobian."""
+    return _isotropy(*_invariants(jacobian))
+
+
+def yoshikawa_manipulability(jacobian: np.ndarray) -> np.ndarray:
+    """``√det(J Jᵀ) = σ₁ σ₂`` of ``J: (..., 2, n)``. Returns ``(...)``."""
+    return _yoshikawa(*_invariants(jacobian))
+
+
+def condition_number(jacobian: np.ndarray) -> np.ndarray:
+    """``σ_max / σ_min = λ_max / √det`` of ``J: (..., 2, n)``; ``inf`` at a singularity."""
+    return _condition(*_invariants(jacobian))
+
+
+def smallest_singular_value(jacobian: np.ndarray) -> np.ndarray:
+    """``σ_min = √(det / λ_max)`` of ``J: (..., 2, n)``. Returns ``(...)``."""
+    return _sigma_min(*_invariants(jacobian))
 
 
 METRICS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
@@ -88,6 +112,14 @@ METRICS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
     "sigma_min": smallest_singular_value,
 }
 
+#: The same metrics as functions of ``(λ_max, det)`` of ``J Jᵀ``, ``det`` already snapped.
+METRICS_OF_INVARIANTS: dict[str, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
+    "isotropy": _isotropy,
+    "yoshikawa": _yoshikawa,
+    "condition": _condition,
+    "sigma_min": _sigma_min,
+}
+
 
 def metric_function(name: str) -> Callable[[np.ndarray], np.ndarray]:
     """The metric called ``name``; raises :class:`ManipError` listing the known names."""
@@ -95,3 +127,9 @@ def metric_function(name: str) -> Callable[[np.ndarray], np.ndarray]:
         return METRICS[name]
     except KeyError:
         raise ManipError(f"metric: {name!r} is not one of {sorted(METRICS)}") from None
+
+
+def metric_of_invariants(name: str) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """The metric called ``name`` as a function of ``(λ_max, snapped det)`` of ``J Jᵀ``."""
+    metric_function(name)  # the same error for an unknown name
+    return METRICS_OF_INVARIANTS[name]

@@ -13,13 +13,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
 
-from manip.arm import Arm, Elbow, wrap_angle
+from manip.arm import Arm, Elbow, rr_elbow, rr_shoulder, wrap_angle
 from manip.errors import ManipError
-from manip.metrics import metric_function
+from manip.linalg import gram_max
+from manip.metrics import metric_function, metric_of_invariants, snapped_determinant
 
 
 @dataclass(frozen=True)
@@ -46,11 +48,18 @@ class TaskGrid:
 
     x_axis: np.ndarray
     y_axis: np.ndarray
-    points: np.ndarray
     reachable: np.ndarray
     q: np.ndarray
     values: np.ndarray
     metric: str
+
+    @cached_property
+    def points(self) -> np.ndarray:
+        """``(ny, nx, 2)`` task coordinates, built on first use (the metric does not need it)."""
+        points = np.empty((self.y_axis.size, self.x_axis.size, 2))
+        points[..., 0] = self.x_axis[None, :]
+        points[..., 1] = self.y_axis[:, None]
+        return points
 
 
 @dataclass(frozen=True)
@@ -87,41 +96,128 @@ def task_space_grid(
 ) -> TaskGrid:
     """The metric at every reachable point of a ``resolution²`` task-plane grid (2-DOF arms).
 
-    ``progress(done, total)`` is called after each block of points.
+    ``progress(done, total)`` is called after each block of points. For the RR arm the metric
+    comes from the elbow angle alone (:func:`_rr_block`); other 2-DOF arms evaluate the
+    closed-form IK and the Jacobian at every point.
     """
-    metric_of = metric_function(metric)
+    metric_function(metric)  # an unknown name fails here, before any work
     x_axis, y_axis = square_axes(arm, resolution)
-    points = np.empty((y_axis.size, x_axis.size, 2))  # (ny, nx, 2), row 0 at the bottom
-    points[..., 0] = x_axis[None, :]
-    points[..., 1] = y_axis[:, None]
-    flat_points = points.reshape(-1, 2)
-    count = flat_points.shape[0]
-    q = np.empty((count, arm.dof))
-    values = np.empty(count)
-    reachable = np.empty(count, dtype=bool)
-    # Blocks of points, not single points: each block is one vectorised pass.
-    for start in range(0, count, BLOCK_POINTS):
-        block = slice(start, start + BLOCK_POINTS)
-        q_block, reachable_block, jacobian = arm.inverse_kinematics_with_jacobian(
-            flat_points[block], elbow=elbow
+    nx, ny = x_axis.size, y_axis.size
+    q = np.empty((ny, nx, arm.dof))
+    values = np.empty((ny, nx))
+    reachable = np.empty((ny, nx), dtype=bool)
+    a1, a2 = arm.lengths if arm.dof == 2 else (0.0, 0.0)
+    solve_block = _rr_block if arm.joints == "RR" and a1 * a2 > 0.0 else _ik_jacobian_block
+    # Blocks of whole rows, not single points: each block is one vectorised pass whose
+    # temporaries stay in the CPU cache, and its x and y come from the axes by broadcasting.
+    rows_per_block = max(1, BLOCK_POINTS // nx)
+    for start in range(0, ny, rows_per_block):
+        rows = slice(start, start + rows_per_block)
+        solve_block(
+            arm, metric, elbow, x_axis, y_axis[rows], q[rows], reachable[rows], values[rows]
         )
-        q[block] = q_block
-        reachable[block] = reachable_block
-        values[block] = metric_of(jacobian)
+        _mark_unreachable(reachable[rows], q[rows], values[rows])
         if progress is not None:
-            progress(min(start + BLOCK_POINTS, count), count)
-    values[~reachable] = np.nan
-    q[~reachable] = np.nan
-    shape = points.shape[:-1]
-    return TaskGrid(
-        x_axis,
-        y_axis,
-        points,
-        reachable.reshape(shape),
-        q.reshape(*shape, arm.dof),
-        values.reshape(shape),
-        metric,
-    )
+            progress(min(start + rows_per_block, ny) * nx, ny * nx)
+    return TaskGrid(x_axis, y_axis, reachable, q, values, metric)
+
+
+def _mark_unreachable(reachable: np.ndarray, q: np.ndarray, values: np.ndarray) -> None:
+    """NaN in ``q: (rows, nx, n)`` and ``values: (rows, nx)`` where ``reachable`` is False.
+
+    By adding ``0`` or ``NaN``, a plain vectorised pass per column: a masked assignment into
+    the interleaved ``q`` (``np.copyto(..., where=)``) measured ten times slower.
+    """
+    if reachable.all():
+        return
+    poison = np.where(reachable, 0.0, np.nan)  # (rows, nx)
+    values += poison
+    for j in range(q.shape[-1]):  # the joints (two)
+        column = q[..., j]
+        np.add(column, poison, out=column)
+
+
+def _ik_jacobian_block(
+    arm: Arm,
+    metric: str,
+    elbow: Elbow,
+    x_axis: np.ndarray,
+    y_rows: np.ndarray,
+    q_out: np.ndarray,
+    reachable_out: np.ndarray,
+    values_out: np.ndarray,
+) -> None:
+    """Closed-form IK, the Jacobian at the solution and the metric of it, for any 2-DOF arm."""
+    points = np.empty((y_rows.size, x_axis.size, 2))  # (rows, nx, 2)
+    points[..., 0] = x_axis[None, :]
+    points[..., 1] = y_rows[:, None]
+    q, reachable, jacobian = arm.inverse_kinematics_with_jacobian(points, elbow=elbow)
+    q_out[...] = q
+    reachable_out[...] = reachable
+    values_out[...] = metric_function(metric)(jacobian)
+
+
+def _rr_block(
+    arm: Arm,
+    metric: str,
+    elbow: Elbow,
+    x_axis: np.ndarray,
+    y_rows: np.ndarray,
+    q_out: np.ndarray,
+    reachable_out: np.ndarray,
+    values_out: np.ndarray,
+) -> None:
+    """The RR arm's IK and metric on a block of rows, from the elbow angle alone.
+
+    Turning the whole arm by ``q₁`` turns the Jacobian, ``J(q₁, q₂) = R(q₁) J(0, q₂)``, and
+    leaves ``J Jᵀ``'s eigenvalues unchanged, so every metric depends on ``q₂`` only (for
+    Yoshikawa's measure this is the classic ``w = a₁ a₂ |sin q₂|``; Yoshikawa 1985). With
+    ``m = a₂ sin q₂`` and ``n = a₂ cos q₂`` the Jacobian at ``q₁ = 0`` is
+
+        relative angles: J = [[−m, −m], [a₁ + n, n]],   absolute: J = J_rel T = [[0, −m], [a₁, n]],
+
+    so ``J Jᵀ = [[a, b], [b, c]]`` and ``det(J Jᵀ) = (a₁ m)²`` (both conventions) come from the
+    IK's own ``cos q₂, sin q₂``: no Jacobian, sine or cosine is evaluated. ``q₁`` is still
+    solved, for the grid's joint coordinates and the joint limits.
+    """
+    a1, a2 = arm.lengths
+    sign = -1.0 if elbow == "up" else 1.0
+    x_row = x_axis[None, :]  # (1, nx)
+    y_column = y_rows[:, None]  # (rows, 1)
+    r_sq = y_column * y_column + x_row * x_row  # (rows, nx)
+    cos_q2, sin_q2, q2, reachable = rr_elbow(r_sq, a1, a2, sign, tolerance=1e-9)
+    rr_shoulder(x_row, y_column, cos_q2, sin_q2, a1, a2, out=q_out[..., 0])
+    if arm.angle_convention == "absolute":
+        q_out[..., 1] = wrap_angle(q_out[..., 0] + q2)
+    else:
+        q_out[..., 1] = q2
+    if arm._restricting.any():  # only joints whose limits restrict (a full turn does not)
+        reachable &= arm.within_limits(q_out)
+    reachable_out[...] = reachable
+
+    m = np.multiply(a2, sin_q2, out=sin_q2)
+    n = np.multiply(a2, cos_q2, out=cos_q2)
+    if arm.angle_convention == "absolute":
+        a = m * m
+        b = -m * n
+        c = n * n
+        c += a1 * a1
+    else:
+        a = m * m
+        a *= 2.0
+        b = 2.0 * n
+        b += a1
+        b *= m
+        np.negative(b, out=b)
+        c = n + a1
+        c *= c
+        c += n * n
+    lambda_max = gram_max(a, b, c)
+    determinant = np.multiply(a1, m, out=m)
+    determinant *= determinant
+    np.minimum(determinant, lambda_max * lambda_max, out=determinant)
+    determinant = snapped_determinant(lambda_max, determinant)
+    values_out[...] = metric_of_invariants(metric)(lambda_max, determinant)
 
 
 def self_motion_task_grid(
@@ -187,7 +283,6 @@ def self_motion_task_grid(
     return TaskGrid(
         x_axis,
         y_axis,
-        points,
         ~np.isnan(best).reshape(shape),
         best_q.reshape(*shape, arm.dof),
         best.reshape(shape),

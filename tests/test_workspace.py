@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from manip.arm import rp_arm, rr_arm, rrr_arm, wrap_angle
+from manip.arm import Arm, rp_arm, rr_arm, rrr_arm, wrap_angle
 from manip.ellipses import ellipse_orientation, manipulability_ellipses
 from manip.errors import ManipError
 from manip.metrics import metric_function, yoshikawa_manipulability
@@ -60,6 +60,47 @@ def resolution_bracket(metric, resolution, absolute=False):
 
 
 # ---------------------------------------------------------------------- task-space grid
+def svd_metric(jacobian, metric):
+    """The four metrics from numpy's SVD: the reference for the grids' closed forms."""
+    sigma = np.linalg.svd(jacobian, compute_uv=False)
+    big, small = sigma[..., 0], sigma[..., -1]
+    with np.errstate(divide="ignore"):
+        return {
+            "isotropy": small / big,
+            "yoshikawa": big * small,
+            "condition": big / small,
+            "sigma_min": small,
+        }[metric]
+
+
+@pytest.mark.parametrize("metric", ["isotropy", "yoshikawa", "condition", "sigma_min"])
+@pytest.mark.parametrize("convention", ["relative", "absolute"])
+@pytest.mark.parametrize("elbow", ["up", "down"])
+@pytest.mark.parametrize(
+    "lengths, limits",
+    [((3.0, 2.0), None), ((1.0, 1.0), None), ((0.4, 2.5), ((-1.0, 2.0), (-2.5, 0.5)))],
+)
+def test_rr_grid_from_the_elbow_alone_equals_ik_jacobian_and_svd(
+    metric, convention, elbow, lengths, limits
+):
+    """The RR grid's metric comes from q2 alone (rotation invariance): it must equal the
+    SVD of the Jacobian at the grid's own IK solutions, and its q and mask must equal the
+    general IK's, for either convention, branch and limits."""
+    arm = Arm("RR", lengths, limits=limits, angle_convention=convention)
+    grid = task_space_grid(arm, metric, 61, elbow=elbow)
+    q, reachable = arm.inverse_kinematics(grid.points, elbow=elbow)
+    np.testing.assert_array_equal(grid.reachable, reachable)
+    assert grid.reachable.any() and not grid.reachable.all()
+    np.testing.assert_allclose(grid.q[reachable], q[reachable], rtol=0, atol=1e-14)
+    expected = svd_metric(arm.jacobian(grid.q[reachable]), metric)
+    got = grid.values[reachable]
+    regular = np.isfinite(expected) & (expected > 1e-6) & (expected < 1e6)
+    np.testing.assert_allclose(got[regular], expected[regular], rtol=1e-11)
+    # Where the SVD says singular, the closed form is exactly singular (0 or inf).
+    singular = svd_metric(arm.jacobian(grid.q[reachable]), "isotropy") < 1e-12
+    assert np.all(got[singular] == (np.inf if metric == "condition" else 0.0))
+
+
 def test_task_grid_shapes_mask_and_nan_outside_the_rr_annulus():
     arm = rr_arm()
     grid = task_space_grid(arm, "isotropy", 41)
