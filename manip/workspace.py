@@ -341,15 +341,38 @@ def metric_extrema(
     ignored; ``inf`` (a condition number at a singularity) counts as the largest value.
     """
     flat_values = values.reshape(-1)
-    valid = ~np.isnan(flat_values)
-    if not valid.any():
-        raise ManipError("workspace: no reachable point on the grid; raise grid.resolution")
     flat_points = points.reshape(-1, 2)
     flat_q = q.reshape(-1, q.shape[-1])
-    candidates = np.flatnonzero(valid)
-    low = candidates[np.argmin(flat_values[candidates])]
-    high = candidates[np.argmax(flat_values[candidates])]
+    missing = np.isnan(flat_values)
+    if missing.all():
+        raise ManipError("workspace: no reachable point on the grid; raise grid.resolution")
+    if missing.any():
+        candidates = np.flatnonzero(~missing)
+        low = candidates[np.argmin(flat_values[candidates])]
+        high = candidates[np.argmax(flat_values[candidates])]
+    else:  # values already gathered to the reachable points: no index needed
+        low, high = int(np.argmin(flat_values)), int(np.argmax(flat_values))
     return (
         Extremum(float(flat_values[low]), flat_points[low].copy(), flat_q[low].copy()),
         Extremum(float(flat_values[high]), flat_points[high].copy(), flat_q[high].copy()),
     )
+
+
+def task_grid_extrema(grid: TaskGrid) -> tuple[Extremum, Extremum]:
+    """:func:`metric_extrema` of a task grid's reachable points, without building its points.
+
+    The two extrema's task coordinates come from the axes; ``inf`` counts as the largest.
+    """
+    flat_values = grid.values.reshape(-1)
+    candidates = np.flatnonzero(grid.reachable.reshape(-1))
+    if candidates.size == 0:
+        raise ManipError("workspace: no reachable point on the grid; raise grid.resolution")
+    values = flat_values[candidates]
+    flat_q = grid.q.reshape(-1, grid.q.shape[-1])
+    nx = grid.x_axis.size
+
+    def at(index: int) -> Extremum:
+        x = np.array([grid.x_axis[index % nx], grid.y_axis[index // nx]])
+        return Extremum(float(flat_values[index]), x, flat_q[index].copy())
+
+    return at(int(candidates[np.argmin(values)])), at(int(candidates[np.argmax(values)]))

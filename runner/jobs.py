@@ -12,6 +12,7 @@ import json
 import logging
 import time
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +31,7 @@ from manip.workspace import (
     metric_extrema,
     self_motion_task_grid,
     square_axes,
+    task_grid_extrema,
     task_space_grid,
 )
 from runner import recording
@@ -66,24 +68,63 @@ def run_job(cfg: DictConfig, context: JobContext, job: Job | None = None) -> pd.
         return previous
     context.output_dir.mkdir(parents=True, exist_ok=True)
     rec = recording.open_recording(APPLICATION_ID, context.name, config_columns)
-    if job.task == "workspace":
-        summary, table, blueprint = _workspace(cfg, job, rec)
-        table_name = GRID
-    else:
-        summary, table, blueprint = _tracking(cfg, job, rec)
-        table_name = TIMESERIES
-    write_parquet(table, context.output_dir / table_name)
-    with atomic_output(context.output_dir / RECORDING) as temporary:
-        recording.save_recording(rec, temporary, blueprint)
-    summary.insert(0, "job", context.job_number)
-    summary["overrides"] = context.name
-    summary["wall_time_s"] = time.perf_counter() - started
-    for key, value in config_columns.items():
-        summary[key] = value
+    compute = _workspace if job.task == "workspace" else _tracking
+    table_path = context.output_dir / (GRID if job.task == "workspace" else TIMESERIES)
+    # Both files are written while the job goes on computing and logging: the long table on
+    # a thread (pyarrow releases the GIL), the recording by rerun's own thread once the job
+    # knows its blueprint. On a second core neither costs much wall time (target 3).
+    with (
+        ThreadPoolExecutor(max_workers=1, thread_name_prefix="manip-table") as writer,
+        atomic_output(context.output_dir / RECORDING) as recording_path,
+    ):
+        pending: list[Future] = []
+        outputs = JobOutputs(
+            write_table=lambda columns: pending.append(
+                writer.submit(lambda: write_parquet(columns(), table_path))
+            ),
+            stream_recording=lambda blueprint: recording.stream_recording(
+                rec, recording_path, blueprint
+            ),
+        )
+        try:
+            summary = compute(cfg, job, rec, outputs)
+        finally:
+            recording.close_recording(rec)  # also on failure: rerun lets go of the file
+        for future in pending:
+            future.result()  # a failed write fails the job here
+    job_columns = {"job": context.job_number}
+    run_columns = {
+        "overrides": context.name,
+        "wall_time_s": time.perf_counter() - started,
+        **config_columns,
+    }
+    # One frame, not one column at a time (39 config columns were 15 ms a job).
+    summary = pd.concat(
+        [
+            pd.DataFrame(job_columns, index=summary.index),
+            summary,
+            pd.DataFrame(run_columns, index=summary.index),
+        ],
+        axis=1,
+    )
     # The summary goes last: its presence means the job's other files are complete.
     write_parquet(summary, context.output_dir / SUMMARY)
     (context.output_dir / FAILURE).unlink(missing_ok=True)
     return summary
+
+
+@dataclasses.dataclass(frozen=True)
+class JobOutputs:
+    """How a job hands over its files while it still computes (see :func:`run_job`).
+
+    ``write_table(columns)`` calls ``columns()`` for the long table (grid or time series)
+    and writes it, both in the background;
+    ``stream_recording(blueprint)`` starts writing the recording, everything logged so far
+    and from then on. A job calls each once.
+    """
+
+    write_table: Callable[[Callable[[], dict[str, np.ndarray]]], None]
+    stream_recording: Callable[[object], None]
 
 
 def finished_summary(output_dir: Path, config_columns: dict) -> pd.DataFrame | None:
@@ -147,18 +188,27 @@ def _ellipse_configurations(cfg: DictConfig, arm: Arm, metric: str) -> np.ndarra
     return q[singular_values(arm.jacobian(q))[:, 1] > 0.0]
 
 
-def _workspace(cfg: DictConfig, job: Job, rec):
+def _workspace(cfg: DictConfig, job: Job, rec, outputs: JobOutputs) -> pd.DataFrame:
     arm, metric = job.arm, job.metric
     resolution = int(cfg.grid.resolution)
     grid = _task_grid(cfg, arm, metric, resolution)
     if grid is not None:
         heat_map = grid.values
         x_axis, y_axis = grid.x_axis, grid.y_axis
-        # The reachable nodes, gathered once for every column.
-        index = np.flatnonzero(grid.reachable.ravel())
-        points = grid.points.reshape(-1, 2)[index]
-        q = grid.q.reshape(-1, arm.dof)[index]
-        values = grid.values.ravel()[index]
+        reachable = grid.reachable
+        values = grid.values[reachable]  # (N,) for the summary's statistics
+
+        def table() -> dict[str, np.ndarray]:
+            # The reachable nodes, one boolean gather per column (x and y from the axes).
+            columns = {
+                "x": np.broadcast_to(x_axis[None, :], reachable.shape)[reachable],
+                "y": np.broadcast_to(y_axis[:, None], reachable.shape)[reachable],
+            }
+            columns.update({f"q{i + 1}": grid.q[..., i][reachable] for i in range(arm.dof)})
+            columns[metric] = values
+            return columns
+
+        low, high = task_grid_extrema(grid)
         samples = "task_grid" if arm.dof == 2 else "task_grid_best_over_self_motion"
     else:
         # Neither closed-form IK nor a revolute self-motion: sample the joint space.
@@ -167,13 +217,30 @@ def _workspace(cfg: DictConfig, job: Job, rec):
         x_axis, y_axis = square_axes(arm, resolution)
         heat_map = bin_to_task_grid(points, values, x_axis, y_axis, reduce="max")
         samples = "joint_grid"
-    low, high = metric_extrema(values, points, q)
-    table = {"x": points[:, 0], "y": points[:, 1]}
-    table.update({f"q{i + 1}": q[:, i] for i in range(arm.dof)})
-    table[metric] = values
+
+        def table() -> dict[str, np.ndarray]:
+            columns = {"x": points[:, 0], "y": points[:, 1]}
+            columns.update({f"q{i + 1}": q[:, i] for i in range(arm.dof)})
+            columns[metric] = values
+            return columns
+
+        low, high = metric_extrema(values, points, q)
+    # Gathered and written on the writer thread, while this one logs the recording.
+    outputs.write_table(table)
     ellipse_q = _ellipse_configurations(cfg, arm, metric)
     ellipses = manipulability_ellipses(arm, ellipse_q, scale=float(cfg.grid.ellipse_scale))
 
+    # 5 % margin, so that markers and labels on the reach circle are not cut by the border.
+    margin = 0.05 * float(x_axis[-1] - x_axis[0])
+    outputs.stream_recording(
+        recording.workspace_blueprint(
+            metric,
+            x_range=(float(x_axis[0]) - margin, float(x_axis[-1]) + margin),
+            y_range=(float(y_axis[0]) - margin, float(y_axis[-1]) + margin),
+            name=f"{metric} over the workspace, {low.value:.4g} (dark) to {high.value:.4g} "
+            "(bright)",
+        )
+    )
     recording.log_heatmap(
         rec,
         heat_map,
@@ -219,15 +286,7 @@ def _workspace(cfg: DictConfig, job: Job, rec):
         "grid_y_min": float(y_axis[0]),
         "grid_y_max": float(y_axis[-1]),
     }
-    # 5 % margin, so that markers and labels on the reach circle are not cut by the border.
-    margin = 0.05 * float(x_axis[-1] - x_axis[0])
-    blueprint = recording.workspace_blueprint(
-        metric,
-        x_range=(float(x_axis[0]) - margin, float(x_axis[-1]) + margin),
-        y_range=(float(y_axis[0]) - margin, float(y_axis[-1]) + margin),
-        name=f"{metric} over the workspace, {low.value:.4g} (dark) to {high.value:.4g} (bright)",
-    )
-    return pd.DataFrame([summary]), pd.DataFrame(table), blueprint
+    return pd.DataFrame([summary])
 
 
 # ---------------------------------------------------------------------- tracking
@@ -280,7 +339,7 @@ def simulate_job(
     )
 
 
-def _tracking(cfg: DictConfig, job: Job, rec):
+def _tracking(cfg: DictConfig, job: Job, rec, outputs: JobOutputs) -> pd.DataFrame:
     arm = job.arm
     q_initial = initial_configurations(cfg, job)
     with progress_bar(f"simulating {len(q_initial)} rollout(s)", "step") as progress:
@@ -360,7 +419,10 @@ def _tracking(cfg: DictConfig, job: Job, rec):
             "speed_jump": long(result.speed_jump),
         }
     )
+    outputs.write_table(lambda: table)
 
+    shown = logged_rollouts(result, int(cfg.recording.max_rollouts))
+    outputs.stream_recording(recording.tracking_blueprint(shown))
     # Every rollout's start and outcome (a point each), whatever max_rollouts is.
     start = arm.to_relative(q_initial)
     start = np.where(arm.is_revolute, wrap_angle(start), start)  # joint variables
@@ -372,7 +434,6 @@ def _tracking(cfg: DictConfig, job: Job, rec):
         summary["singular_steps"].to_numpy(),
         (f"q{first + 1} at the start", f"q{last + 1} at the start (joint variable)"),
     )
-    shown = logged_rollouts(result, int(cfg.recording.max_rollouts))
     recording.log_paths(
         rec, result.x_desired[:, 0], np.swapaxes(result.x[:, shown], 0, 1), rollouts=shown
     )
@@ -412,4 +473,4 @@ def _tracking(cfg: DictConfig, job: Job, rec):
                 colors=np.array([[255, 255, 255]], dtype=np.uint8),
                 style="points",
             )
-    return summary, pd.DataFrame(table), recording.tracking_blueprint(shown)
+    return summary

@@ -183,6 +183,25 @@ def open_recording(
     return rec
 
 
+def stream_recording(
+    rec: rr.RecordingStream, path: pathlib.Path, blueprint: rrb.BlueprintLike | None
+) -> None:
+    """From now on, write what is logged to ``rec`` to ``path`` (with ``blueprint`` as default).
+
+    What was logged before goes first. Rerun encodes and writes on its own thread, so the
+    caller's computing and logging overlap the write; :func:`close_recording` waits for it.
+    """
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rec.save(path, default_blueprint=blueprint)
+
+
+def close_recording(rec: rr.RecordingStream) -> None:
+    """Flush ``rec`` into its file and close it (footer written); log nothing afterwards."""
+    rec.flush()
+    rec.disconnect()
+
+
 def save_recording(
     rec: rr.RecordingStream, path: pathlib.Path, blueprint: rrb.BlueprintLike | None
 ) -> None:
@@ -192,11 +211,8 @@ def save_recording(
     can run after all the logging. The stream is flushed and disconnected before returning,
     which closes the file with its footer; log nothing to ``rec`` afterwards.
     """
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    rec.save(path, default_blueprint=blueprint)
-    rec.flush()
-    rec.disconnect()
+    stream_recording(rec, path, blueprint)
+    close_recording(rec)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -256,10 +272,12 @@ def log_heatmap(
 
     finite = np.isfinite(values)
     if value_range is None:
-        if finite.any():
-            value_range = (float(values[finite].min()), float(values[finite].max()))
-        else:
-            value_range = (0.0, 1.0)
+        # fmin/fmax skip NaN in one pass each; only an inf (a condition number at a
+        # singularity) needs the gather of the finite values.
+        lo, hi = float(np.fmin.reduce(values, axis=None)), float(np.fmax.reduce(values, axis=None))
+        if not (np.isfinite(lo) and np.isfinite(hi)) and finite.any():
+            lo, hi = float(values[finite].min()), float(values[finite].max())
+        value_range = (lo, hi) if finite.any() else (0.0, 1.0)
     lo, hi = value_range
     if not hi > lo:
         lo, hi = lo - 0.5, hi + 0.5
@@ -288,8 +306,10 @@ def log_heatmap(
         static=True,
     )
     if not finite.all():
-        mask = np.zeros((ny, nx, 4), dtype=np.uint8)  # (ny, nx, RGBA), transparent
-        mask[~finite] = [*NO_DATA_COLOR, 255]
+        # (ny, nx, RGBA): transparent, or opaque NO_DATA_COLOR. One select over 32-bit pixels
+        # (the four bytes of a colour as one word), not a masked write into the RGBA array.
+        no_data = np.array([*NO_DATA_COLOR, 255], dtype=np.uint8).view(np.uint32)[0]
+        mask = np.where(finite, np.uint32(0), no_data).view(np.uint8).reshape(ny, nx, 4)
         rec.log(
             f"{world}/heatmap/no_data",
             rr.Image(

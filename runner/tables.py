@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 from omegaconf import DictConfig, OmegaConf
 
 if TYPE_CHECKING:  # pandas costs seconds to import; a bad-input run must not wait for it
+    import numpy as np
     import pandas as pd
 
 SUMMARY = "summary.parquet"
@@ -65,10 +66,32 @@ def atomic_output(path: Path) -> Iterator[Path]:
         temporary.unlink(missing_ok=True)
 
 
-def write_parquet(frame: pd.DataFrame, path: Path) -> None:
-    """Write ``frame`` to ``path`` atomically (see :func:`atomic_output`)."""
+def write_parquet(table: pd.DataFrame | Mapping[str, np.ndarray], path: Path) -> None:
+    """Write ``table`` (a frame, or equal-length columns by name) to ``path`` atomically.
+
+    Columns go to pyarrow directly, with dictionary encoding and min/max statistics only for
+    integer, boolean and string columns: the float columns of a grid or a time series
+    (coordinates, angles, metric) are nearly all distinct, trying a dictionary on each of
+    them was most of the write (1000² grid: 130 ms with, 50 ms without; benchmarks/README.md,
+    target 3), and these files are read whole, not filtered by row group on those columns.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    if isinstance(table, Mapping):
+        arrow = pa.table(dict(table))
+    else:
+        arrow = pa.Table.from_pandas(table, preserve_index=False)
+    repeated = [
+        field.name
+        for field in arrow.schema
+        if pa.types.is_integer(field.type) or pa.types.is_boolean(field.type)
+        or pa.types.is_string(field.type) or pa.types.is_large_string(field.type)
+    ]
     with atomic_output(path) as temporary:
-        frame.to_parquet(temporary, index=False)
+        pq.write_table(
+            arrow, temporary, use_dictionary=repeated or False, write_statistics=repeated or False
+        )
 
 
 def write_failure(output_dir: Path, record: dict[str, Any]) -> None:

@@ -426,3 +426,21 @@ def test_self_motion_grid_is_exact_ik_and_bounds_every_configuration_reaching_a_
     # The unreachable part of the square is NaN, the disc of radius 3 is covered.
     radius = np.hypot(grid.points[..., 0], grid.points[..., 1])
     assert np.all(reached[radius < 3 - 1e-9]) and np.all(np.isnan(grid.values[~reached]))
+
+
+@pytest.mark.parametrize("metric", ["isotropy", "condition"])
+@pytest.mark.parametrize("arm_of", [rr_arm, rp_arm, rrr_arm])
+def test_task_grid_extrema_equal_metric_extrema(metric, arm_of):
+    from manip.workspace import self_motion_task_grid, task_grid_extrema
+
+    arm = arm_of()
+    if arm.dof == 2:
+        grid = task_space_grid(arm, metric, 41)
+    else:
+        grid = self_motion_task_grid(arm, metric, 21, samples=6)
+    for fast, reference in zip(
+        task_grid_extrema(grid), metric_extrema(grid.values, grid.points, grid.q), strict=True
+    ):
+        assert fast.value == reference.value
+        np.testing.assert_array_equal(fast.x, reference.x)
+        np.testing.assert_array_equal(fast.q, reference.q)
