@@ -25,8 +25,8 @@ from runner.build import build_job
 from runner.callbacks import EXIT_BAD_INPUT
 from runner.context import JobContext
 from runner.schema import register_schemas
-from runner.sweep import FAILED_STATUSES, FINISHED_SWEEPS
-from runner.tables import SUMMARY, flatten_config, write_failure
+from runner.sweep import FINISHED_SWEEPS
+from runner.tables import flatten_config, write_failure
 
 # runner.jobs (pandas, rerun: seconds to import) is imported only once the config has passed
 # its checks, so that a mistake is reported at once.
@@ -116,15 +116,7 @@ def main() -> None:
     """Console entry point: run Hydra, then report failed sweep jobs in the exit status."""
     FINISHED_SWEEPS.clear()
     hydra_task()
-    failed = []
-    for sweep_dir in FINISHED_SWEEPS:
-        import pandas as pd
-
-        table = pd.read_parquet(sweep_dir / SUMMARY)
-        bad = table[table["status"].isin(FAILED_STATUSES)].drop_duplicates("job_dir")
-        failed.extend(
-            f"job {row.job_dir} ({row.overrides}): {row.error}" for row in bad.itertuples()
-        )
+    failed = [line for _, lines in FINISHED_SWEEPS for line in lines]
     if failed:
         print(f"manip-run: {len(failed)} job(s) failed:", file=sys.stderr)
         for line in failed:

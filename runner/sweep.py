@@ -26,8 +26,9 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
-#: Sweep directories finished in this process (read by ``runner.app.main`` for its exit code).
-FINISHED_SWEEPS: list[Path] = []
+#: Sweeps finished in this process, each with one line per failed job (read by
+#: ``runner.app.main`` for its exit status).
+FINISHED_SWEEPS: list[tuple[Path, list[str]]] = []
 
 #: Row statuses that mean the job produced no result ("ok", "singular" and "diverged" are
 #: outcomes of a job that ran).
@@ -111,20 +112,48 @@ def main(argv: list[str] | None = None) -> None:
             file=sys.stderr,
         )
         raise SystemExit(2)
+    jobs, failed = finish_sweep(sweep_dir)
+    print(f"{sweep_dir / SUMMARY}: {jobs} jobs, {len(failed)} failed or missing")
+
+
+def finish_sweep(sweep_dir: Path) -> tuple[int, list[str]]:
+    """:func:`write_sweep_table`; returns the number of jobs and a line per failed job."""
     table = write_sweep_table(sweep_dir)
-    failed = table.loc[table["status"].isin(FAILED_STATUSES), "job_dir"].nunique()
-    print(f"{sweep_dir / SUMMARY}: {table['job_dir'].nunique()} jobs, {failed} failed or missing")
+    bad = table[table["status"].isin(FAILED_STATUSES)].drop_duplicates("job_dir")
+    failed = [f"job {row.job_dir} ({row.overrides}): {row.error}" for row in bad.itertuples()]
+    return int(table["job_dir"].nunique()), failed
+
+
+def _in_a_launcher_worker(config: DictConfig, sweep_dir: Path) -> tuple[int, list[str]]:
+    """:func:`finish_sweep`, in one of the joblib launcher's workers if the sweep ran there.
+
+    The sweep's own process has not needed pandas or rerun (the jobs ran in the workers), and
+    importing them would cost it 1.5 s at the very end; the workers have them loaded, and
+    loky keeps them alive between calls with the same settings. Any other launcher: here.
+    """
+    launcher = config.hydra.launcher
+    if not str(launcher.get("_target_", "")).endswith("JoblibLauncher"):
+        return finish_sweep(sweep_dir)
+    from hydra_plugins.hydra_joblib_launcher._core import process_joblib_cfg
+    from joblib import Parallel, delayed
+    from omegaconf import OmegaConf
+
+    settings = OmegaConf.to_container(launcher, resolve=True)
+    assert isinstance(settings, dict)
+    settings.pop("_target_", None)
+    settings["backend"] = "loky"  # as the launcher does: the same settings reuse its workers
+    process_joblib_cfg(settings)
+    (result,) = Parallel(**settings)([delayed(finish_sweep)(sweep_dir)])
+    return result
 
 
 class SweepTableCallback(Callback):
-    """Writes the sweep table at the end of a multirun."""
+    """Writes the sweep table and ``sweep.rrd`` at the end of a multirun."""
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
         if not sweep_dir.is_dir():
             return
-        table = write_sweep_table(sweep_dir)
-        FINISHED_SWEEPS.append(sweep_dir)
-        failed = int(table.loc[table["status"].isin(FAILED_STATUSES), "job_dir"].nunique())
-        jobs = table["job_dir"].nunique()
-        log.info("sweep table: %s (%d jobs, %d failed)", sweep_dir / SUMMARY, jobs, failed)
+        jobs, failed = _in_a_launcher_worker(config, sweep_dir)
+        FINISHED_SWEEPS.append((sweep_dir, failed))
+        log.info("sweep table: %s (%d jobs, %d failed)", sweep_dir / SUMMARY, jobs, len(failed))

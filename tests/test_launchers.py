@@ -90,3 +90,42 @@ def test_manip_sweep_rebuilds_table_and_recording(sequential, tmp_path):
         timeout=300,
     )
     assert missing.returncode == 2 and "not a sweep directory" in missing.stderr
+
+
+SWEEP_JOBS = [
+    ["seed=3"],
+    ["seed=4"],  # the same group choices as above: served from the cache
+    ["arm=rp", "seed=1"],
+    ["arm=rr", "metric=yoshikawa", "grid.resolution=7"],
+    ["metric=yoshikawa", "arm=rr", "grid.resolution=9"],
+    ["task=tracking", "controller=dls", "controller.damping=0.2", "sim.rollouts=3"],
+    ["experiment=example_rrr_nullspace"],
+    ["experiment=example_rrr_nullspace", "controller.gain=2.5"],
+    ["hydra/launcher=parallel", "hydra.launcher.n_jobs=2", "seed=2"],
+    ["arm=rrr", "trajectory=ellipse", "trajectory.radii=[0.5,0.25]"],
+]
+
+
+def test_caching_config_loader_composes_what_hydras_loader_composes():
+    """The fast sweeper's launcher composes with CachingConfigLoader: every job's config,
+    Hydra's node included, must be the one Hydra's own loader gives, cache hits included."""
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.types import RunMode
+    from omegaconf import OmegaConf
+
+    from hydra_plugins.manip_sweeper import CachingConfigLoader
+    from runner.schema import register_schemas
+
+    register_schemas()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        hydras = GlobalHydra.instance().config_loader()
+        master = hydras.load_configuration("config", overrides=[], run_mode=RunMode.MULTIRUN)
+        caching = CachingConfigLoader(hydras.get_search_path())
+        for overrides in SWEEP_JOBS + SWEEP_JOBS[::-1]:
+            expected = hydras.load_sweep_config(master, overrides)
+            got = caching.load_sweep_config(master, overrides)
+            assert OmegaConf.to_yaml(got) == OmegaConf.to_yaml(expected), overrides
+            # Each job gets its own copy: changing one leaves the cached composition alone.
+            got.seed = -1
+        assert len(caching._composed) < len(SWEEP_JOBS)

@@ -14,20 +14,33 @@ group's options, a value against the typed node of the composed config (the sche
 config types them all). A bad override still stops the sweep before any job runs, with
 Hydra's own message; everything else — override syntax, launchers, output layout — is the
 basic sweeper's.
+
+Every launcher then composes each job once more (``load_sweep_config``, in the process that
+runs the job). :class:`CachingConfigLoader`, which the sweeper hands to its launcher, does
+the expensive part of that compose — the defaults tree and the merge of its configs — once per
+distinct set of config-group choices, and the rest (value overrides, the ``hydra.overrides``
+lists, ``override_dirname``) for every job, as Hydra does.
 """
 
 # No `from __future__ import annotations`: Hydra imports plugin modules in a way that
 # dataclasses cannot resolve string annotations in.
 
+import copy
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
+from hydra._internal.config_loader_impl import ConfigLoaderImpl, get_overrides_dirname
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+from hydra._internal.defaults_list import create_defaults_list
+from hydra.conf import ConfigSourceInfo
 from hydra.core.config_store import ConfigStore
 from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.core.override_parser.types import Override
+from hydra.core.utils import JobRuntime
 from hydra.errors import ConfigCompositionException
-from omegaconf import OmegaConf
+from hydra.types import HydraContext, RunMode, TaskFunction
+from omegaconf import DictConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
 #: Environment variable holding the number of jobs of the running sweep.
@@ -44,8 +57,123 @@ class FastSweeperConf:
 ConfigStore.instance().store(group="hydra/sweeper", name="fast", node=FastSweeperConf)
 
 
+class CachingConfigLoader(ConfigLoaderImpl):
+    """Hydra's config loader, composing the defaults tree once per set of group choices.
+
+    A job's config is ``compose(defaults tree of its group overrides) + its value
+    overrides``. The first part is all of the cost (the defaults tree, reading and merging a
+    dozen configs: ~100 ms) and depends only on the config name, the run mode and the group
+    overrides (``arm=rr``, ``hydra/launcher=parallel``; Hydra's defaults lists interpolate
+    group choices only, never config values), so it is cached by those and deep-copied for
+    each job. The second part is :meth:`ConfigLoaderImpl._load_configuration_impl` of
+    hydra-core 1.3.8 (pinned in pyproject.toml) line for line. ``tests/test_launchers.py``
+    checks that the configs are those of Hydra's own loader.
+    """
+
+    def __init__(self, config_search_path) -> None:
+        super().__init__(config_search_path)
+        self._composed: dict[tuple, tuple[DictConfig, dict]] = {}
+
+    def __getstate__(self) -> dict:
+        # Launchers pickle their context to the workers: each starts with an empty cache.
+        return {**self.__dict__, "_composed": {}}
+
+    def _load_configuration_impl(
+        self,
+        config_name,
+        overrides,
+        run_mode,
+        from_shell: bool = True,
+        validate_sweep_overrides: bool = True,
+    ) -> DictConfig:
+        from hydra import __version__, version
+
+        self.ensure_main_config_source_available()
+        parsed_overrides, caching_repo = self._parse_overrides_and_create_caching_repo(
+            config_name, overrides
+        )
+        if validate_sweep_overrides:
+            self.validate_sweep_overrides_legal(
+                overrides=parsed_overrides, run_mode=run_mode, from_shell=from_shell
+            )
+        # What the defaults tree depends on: as hydra.defaults_list.Overrides splits them,
+        # plus the search path (hydra.searchpath=... changes where configs come from).
+        def shapes_the_tree(override: Override) -> bool:
+            if override.key_or_group.startswith("hydra.searchpath"):
+                return True
+            return caching_repo.group_exists(override.key_or_group) and not isinstance(
+                override.value(), dict
+            )
+
+        key = (
+            config_name,
+            run_mode,
+            tuple(o.input_line for o in parsed_overrides if shapes_the_tree(o)),
+        )
+        if key not in self._composed:
+            defaults_list = create_defaults_list(
+                repo=caching_repo,
+                config_name=config_name,
+                overrides_list=parsed_overrides,
+                prepend_hydra=True,
+                skip_missing=run_mode == RunMode.MULTIRUN,
+            )
+            composed = self._compose_config_from_defaults_list(
+                defaults=defaults_list.defaults, repo=caching_repo
+            )
+            self._composed[key] = (composed, dict(defaults_list.overrides.known_choices))
+        composed, known_choices = self._composed[key]
+        cfg = copy.deepcopy(composed)
+        config_overrides = [
+            o for o in parsed_overrides if not o.is_sweep_override() and not shapes_the_tree(o)
+        ]
+
+        OmegaConf.set_struct(cfg, True)
+        OmegaConf.set_readonly(cfg.hydra, False)
+        ConfigLoaderImpl._apply_overrides_to_config(config_overrides, cfg)
+        app_overrides = []
+        for override in parsed_overrides:
+            if override.is_hydra_override():
+                cfg.hydra.overrides.hydra.append(override.input_line)
+            else:
+                cfg.hydra.overrides.task.append(override.input_line)
+                app_overrides.append(override)
+        with open_dict(cfg.hydra):
+            cfg.hydra.runtime.choices.update(known_choices)
+            for env_key in cfg.hydra.job.env_copy:
+                cfg.hydra.job.env_set[env_key] = os.environ[env_key]
+        cfg.hydra.runtime.version = __version__
+        cfg.hydra.runtime.version_base = version.getbase()
+        cfg.hydra.runtime.cwd = os.getcwd()
+        cfg.hydra.runtime.config_sources = [
+            ConfigSourceInfo(path=x.path, schema=x.scheme(), provider=x.provider)
+            for x in caching_repo.get_sources()
+        ]
+        if "name" not in cfg.hydra.job:
+            cfg.hydra.job.name = JobRuntime().get("name")
+        cfg.hydra.job.override_dirname = get_overrides_dirname(
+            overrides=app_overrides,
+            kv_sep=cfg.hydra.job.config.override_dirname.kv_sep,
+            item_sep=cfg.hydra.job.config.override_dirname.item_sep,
+            exclude_keys=cfg.hydra.job.config.override_dirname.exclude_keys,
+        )
+        cfg.hydra.job.config_name = config_name
+        return cfg
+
+
 class FastSweeper(BasicSweeper):
-    """:class:`BasicSweeper` with a cheaper check of each batch (see the module docstring)."""
+    """:class:`BasicSweeper` with a cheaper check of each batch and a caching config loader
+    for its launcher (see the module docstring)."""
+
+    def setup(
+        self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig
+    ) -> None:
+        loader = CachingConfigLoader(hydra_context.config_loader.get_search_path())
+        super().setup(
+            hydra_context=replace(hydra_context, config_loader=loader),
+            task_function=task_function,
+            config=config,
+        )
 
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
         if not batch:
