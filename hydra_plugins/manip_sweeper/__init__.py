@@ -31,6 +31,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 from hydra._internal.config_loader_impl import ConfigLoaderImpl, get_overrides_dirname
+from hydra._internal.config_repository import CachingConfigRepository
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra._internal.defaults_list import create_defaults_list
 from hydra.conf import ConfigSourceInfo
@@ -73,10 +74,32 @@ class CachingConfigLoader(ConfigLoaderImpl):
     def __init__(self, config_search_path) -> None:
         super().__init__(config_search_path)
         self._composed: dict[tuple, tuple[DictConfig, dict]] = {}
+        self._keeps_search_path: dict[tuple, bool] = {}
+        self._base_sources = [source.path for source in self.repository.get_sources()]
 
     def __getstate__(self) -> dict:
-        # Launchers pickle their context to the workers: each starts with an empty cache.
+        # Launchers pickle their context to the workers: each starts with empty caches.
         return {**self.__dict__, "_composed": {}}
+
+    def _parse_overrides_and_create_caching_repo(self, config_name, overrides):
+        """Hydra's, without reading the primary config again once it is known not to extend
+        the search path (17 ms a job).
+
+        Hydra reads the primary config on every compose to find its ``hydra.searchpath``. The
+        repository itself stays fresh per compose, as in Hydra: composing mutates the configs
+        it caches.
+        """
+        parsed_overrides = OverridesParser.create().parse_overrides(overrides=overrides)
+        repository = CachingConfigRepository(self.repository)
+        searchpath_overrides = tuple(
+            o.input_line for o in parsed_overrides if o.get_key_element() == "hydra.searchpath"
+        )
+        key = (config_name, searchpath_overrides)
+        if self._keeps_search_path.get(key) is not True:
+            self._process_config_searchpath(config_name, parsed_overrides, repository)
+            sources = [source.path for source in repository.get_sources()]
+            self._keeps_search_path[key] = sources == self._base_sources
+        return parsed_overrides, repository
 
     def _load_configuration_impl(
         self,
@@ -188,20 +211,23 @@ class FastSweeper(BasicSweeper):
         OmegaConf.set_struct(typed, True)
         parser = OverridesParser.create(config_loader=loader)
         checked = set(batch[0])
+        group_options: dict[str, list[str]] = {}
         for overrides in batch[1:]:
             for text in overrides:
                 if text in checked:
                     continue
                 checked.add(text)
-                self._check_override(loader, parser, typed, text)
+                self._check_override(loader, parser, typed, text, group_options)
 
     @staticmethod
-    def _check_override(loader, parser, typed, text: str) -> None:
+    def _check_override(loader, parser, typed, text: str, group_options: dict) -> None:
         (override,) = parser.parse_overrides([text])
         key = override.key_or_group
         if key.startswith("hydra") or override.is_add() or override.is_delete():
             return  # Hydra's own keys; additions are checked by the job (runner.build)
-        options = loader.get_group_options(key)
+        if key not in group_options:  # one lookup per key (seed=0 … seed=99: one)
+            group_options[key] = loader.get_group_options(key)
+        options = group_options[key]
         if options:
             value = override.value()
             if value is not None and value not in options:
