@@ -224,12 +224,20 @@ class TimedPandas:
         return getattr(self._pandas, name)
 
 
+#: Label suffix of a phase that runs on the job's writer thread, overlapping the others.
+WRITER_THREAD = "(writer thread)"
+
+
 def print_phases(title: str, phases: dict[str, float], total: float) -> None:
-    """A small table: each phase's seconds and share of ``total``, then the remainder."""
+    """A small table: each phase's seconds and share of ``total``, then the remainder.
+
+    Phases labelled ``... (writer thread)`` ran beside the others: not part of the remainder.
+    """
     print(f"{title} (total {seconds(total)}):")
     accounted = 0.0
     for label, value in sorted(phases.items(), key=lambda item: -item[1]):
-        accounted += value
+        if not label.endswith(WRITER_THREAD):
+            accounted += value
         print(f"    {label:<44} {seconds(value):>10}  {100.0 * value / total:5.1f} %")
     rest = total - accounted
     label = "(rest: inline code of the job)"

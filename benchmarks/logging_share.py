@@ -28,6 +28,7 @@ from collections import Counter
 from pathlib import Path
 
 from _bench import (
+    WRITER_THREAD,
     TimedPandas,
     compose_config,
     machine,
@@ -45,7 +46,7 @@ PARQUET_PREFIX = "write_parquet "
 
 def run_with_phases(cfg, out: Path) -> tuple[dict[str, float], float]:
     import runner.jobs as jobs
-    from runner import recording
+    from runner import recording, tables
 
     patches = [
         (jobs, "build_job", "build_job (config checks)"),
@@ -54,6 +55,9 @@ def run_with_phases(cfg, out: Path) -> tuple[dict[str, float], float]:
         (jobs, "simulate", "simulate (the library rollouts)"),
         (jobs, "logged_rollouts", "logged_rollouts"),
         (jobs, "write_parquet", lambda frame, path: f"{PARQUET_PREFIX}{Path(path).name}"),
+        # Counted in full, although it overlaps the rest of the job on a second core.
+        (tables.TableAppender, "_write", f"{PARQUET_PREFIX}timeseries.parquet {WRITER_THREAD}"),
+        (tables.TableAppender, "close", f"{PARQUET_PREFIX}waiting for the writer thread"),
     ]
     for name in (
         "open_recording",
@@ -62,7 +66,8 @@ def run_with_phases(cfg, out: Path) -> tuple[dict[str, float], float]:
         "log_arm_animation",
         "log_time_series",
         "tracking_blueprint",
-        "save_recording",
+        "stream_recording",
+        "close_recording",
     ):
         patches.append((recording, name, f"{RECORDING_PREFIX}{name}"))
     with phase_timers(patches) as totals:

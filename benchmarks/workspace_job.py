@@ -28,6 +28,7 @@ from pathlib import Path
 
 from _bench import (
     ROOT,
+    WRITER_THREAD,
     TimedPandas,
     compose_config,
     interleaved_min,
@@ -74,17 +75,22 @@ def measure_child(resolution: int) -> dict:
 
 def phases_of_job(cfg, out: Path) -> tuple[dict[str, float], float]:
     """One run of the job with a timer around each function it calls."""
+    import manip.workspace as workspace
     import runner.jobs as jobs
-    from runner import recording
+    from runner import recording, tables
 
     patches = [
         (jobs, "build_job", "build_job (config checks)"),
         (jobs, "flatten_config", "flatten_config"),
-        (jobs, "task_space_grid", "task_space_grid (the library field)"),
+        (workspace, "_rr_block", "the library field (its blocks)"),
+        (workspace, "_ik_jacobian_block", "the library field (its blocks)"),
+        (workspace, "_mark_unreachable", "the library field (its blocks)"),
         (jobs, "metric_extrema", "metric_extrema"),
         (jobs, "_ellipse_configurations", "ellipse configurations"),
         (jobs, "manipulability_ellipses", "manipulability_ellipses"),
         (jobs, "write_parquet", lambda frame, path: f"write_parquet {Path(path).name}"),
+        (tables.TableAppender, "_write", f"grid.parquet, a band of rows {WRITER_THREAD}"),
+        (tables.TableAppender, "close", "waiting for the writer thread"),
         (recording, "open_recording", "recording: open_recording"),
         (recording, "log_heatmap", "recording: log_heatmap"),
         (recording, "log_boundary", "recording: log_boundary"),
@@ -92,7 +98,8 @@ def phases_of_job(cfg, out: Path) -> tuple[dict[str, float], float]:
         (recording, "log_arm_poses", "recording: log_arm_poses"),
         (recording, "log_points", "recording: log_points"),
         (recording, "workspace_blueprint", "recording: workspace_blueprint"),
-        (recording, "save_recording", "recording: save_recording (rrd write)"),
+        (recording, "stream_recording", "recording: stream_recording (opens run.rrd)"),
+        (recording, "close_recording", "recording: close_recording (waits for rerun's writer)"),
     ]
     with phase_timers(patches) as totals:
         original_pd = jobs.pd

@@ -11,7 +11,7 @@ Two ways to cover the workspace:
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Literal
@@ -100,26 +100,39 @@ def task_space_grid(
     comes from the elbow angle alone (:func:`_rr_block`); other 2-DOF arms evaluate the
     closed-form IK and the Jacobian at every point.
     """
+    count = resolution * resolution
+    for grid, rows in task_space_grid_rows(arm, metric, resolution, elbow):
+        if progress is not None:
+            progress(min(rows.stop * grid.x_axis.size, count), count)
+    return grid
+
+
+def task_space_grid_rows(
+    arm: Arm, metric: str, resolution: int, elbow: Elbow = "up"
+) -> Iterator[tuple[TaskGrid, slice]]:
+    """:func:`task_space_grid` a block of rows at a time: yields the grid being filled and
+    the rows that are final, bottom to top (a caller can start on them, e.g. write them out,
+    while the rest is computed). The grid is complete after the last block.
+    """
     metric_function(metric)  # an unknown name fails here, before any work
     x_axis, y_axis = square_axes(arm, resolution)
     nx, ny = x_axis.size, y_axis.size
     q = np.empty((ny, nx, arm.dof))
     values = np.empty((ny, nx))
     reachable = np.empty((ny, nx), dtype=bool)
+    grid = TaskGrid(x_axis, y_axis, reachable, q, values, metric)
     a1, a2 = arm.lengths if arm.dof == 2 else (0.0, 0.0)
     solve_block = _rr_block if arm.joints == "RR" and a1 * a2 > 0.0 else _ik_jacobian_block
     # Blocks of whole rows, not single points: each block is one vectorised pass whose
     # temporaries stay in the CPU cache, and its x and y come from the axes by broadcasting.
     rows_per_block = max(1, BLOCK_POINTS // nx)
     for start in range(0, ny, rows_per_block):
-        rows = slice(start, start + rows_per_block)
+        rows = slice(start, min(start + rows_per_block, ny))
         solve_block(
             arm, metric, elbow, x_axis, y_axis[rows], q[rows], reachable[rows], values[rows]
         )
         _mark_unreachable(reachable[rows], q[rows], values[rows])
-        if progress is not None:
-            progress(min(start + rows_per_block, ny) * nx, ny * nx)
-    return TaskGrid(x_axis, y_axis, reachable, q, values, metric)
+        yield grid, rows
 
 
 def _mark_unreachable(reachable: np.ndarray, q: np.ndarray, values: np.ndarray) -> None:

@@ -12,7 +12,7 @@ import json
 import logging
 import time
 from collections.abc import Callable
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +32,7 @@ from manip.workspace import (
     self_motion_task_grid,
     square_axes,
     task_grid_extrema,
-    task_space_grid,
+    task_space_grid_rows,
 )
 from runner import recording
 from runner.build import Job, build_job, plain
@@ -44,6 +44,7 @@ from runner.tables import (
     RECORDING,
     SUMMARY,
     TIMESERIES,
+    TableAppender,
     atomic_output,
     flatten_config,
     write_parquet,
@@ -71,17 +72,17 @@ def run_job(cfg: DictConfig, context: JobContext, job: Job | None = None) -> pd.
     compute = _workspace if job.task == "workspace" else _tracking
     table_path = context.output_dir / (GRID if job.task == "workspace" else TIMESERIES)
     # Both files are written while the job goes on computing and logging: the long table on
-    # a thread (pyarrow releases the GIL), the recording by rerun's own thread once the job
-    # knows its blueprint. On a second core neither costs much wall time (target 3).
+    # a thread (pyarrow releases the GIL), band by band as the grid is computed; the
+    # recording by rerun's own thread once the job knows its blueprint. On a second core
+    # neither costs much wall time (target 3).
     with (
         ThreadPoolExecutor(max_workers=1, thread_name_prefix="manip-table") as writer,
         atomic_output(context.output_dir / RECORDING) as recording_path,
+        atomic_output(table_path) as table_temporary,
     ):
-        pending: list[Future] = []
+        table = TableAppender(table_temporary, writer)
         outputs = JobOutputs(
-            write_table=lambda columns: pending.append(
-                writer.submit(lambda: write_parquet(columns(), table_path))
-            ),
+            write_table=table.append,
             stream_recording=lambda blueprint: recording.stream_recording(
                 rec, recording_path, blueprint
             ),
@@ -90,8 +91,7 @@ def run_job(cfg: DictConfig, context: JobContext, job: Job | None = None) -> pd.
             summary = compute(cfg, job, rec, outputs)
         finally:
             recording.close_recording(rec)  # also on failure: rerun lets go of the file
-        for future in pending:
-            future.result()  # a failed write fails the job here
+            table.close()  # waits for the writes; a failed one fails the job here
     job_columns = {"job": context.job_number}
     run_columns = {
         "overrides": context.name,
@@ -117,10 +117,10 @@ def run_job(cfg: DictConfig, context: JobContext, job: Job | None = None) -> pd.
 class JobOutputs:
     """How a job hands over its files while it still computes (see :func:`run_job`).
 
-    ``write_table(columns)`` calls ``columns()`` for the long table (grid or time series)
-    and writes it, both in the background;
+    ``write_table(columns)`` calls ``columns()`` for rows of the long table (grid or time
+    series) and appends them, both in the background; calls append in order;
     ``stream_recording(blueprint)`` starts writing the recording, everything logged so far
-    and from then on. A job calls each once.
+    and from then on (once).
     """
 
     write_table: Callable[[Callable[[], dict[str, np.ndarray]]], None]
@@ -158,18 +158,69 @@ def _extremum_columns(prefix: str, extremum: Extremum) -> dict[str, float]:
     return columns
 
 
-def _task_grid(cfg: DictConfig, arm: Arm, metric: str, resolution: int) -> TaskGrid | None:
+def _task_grid(
+    cfg: DictConfig,
+    arm: Arm,
+    metric: str,
+    resolution: int,
+    rows_done: Callable[[TaskGrid, slice], None] | None = None,
+) -> TaskGrid | None:
     """The metric on a task-plane grid: closed-form IK for 2-DOF arms, the best value over the
-    self-motion for redundant revolute chains; None for chains with neither."""
+    self-motion for redundant revolute chains; None for chains with neither.
+
+    ``rows_done(grid, rows)`` is called as rows of the grid become final, bottom to top.
+    """
     with progress_bar(f"{metric} grid", "pt" if arm.dof == 2 else "sample") as progress:
         if arm.dof == 2:
-            return task_space_grid(
-                arm, metric, resolution, elbow=plain(cfg.grid.elbow), progress=progress
-            )
+            count = resolution * resolution
+            for grid, rows in task_space_grid_rows(
+                arm, metric, resolution, elbow=plain(cfg.grid.elbow)
+            ):
+                if rows_done is not None:
+                    rows_done(grid, rows)
+                if progress is not None:
+                    progress(min(rows.stop * resolution, count), count)
+            return grid
         if arm.joints == "R" * arm.dof:
             samples = int(cfg.grid.joint_resolution)
-            return self_motion_task_grid(arm, metric, resolution, samples, progress=progress)
+            grid = self_motion_task_grid(arm, metric, resolution, samples, progress=progress)
+            if rows_done is not None:
+                rows_done(grid, slice(0, grid.y_axis.size))
+            return grid
     return None
+
+
+#: Points per row group of grid.parquet: a band of rows is handed to the writer thread as
+#: soon as it is computed, so writing overlaps computing the rest of the grid (target 3).
+BAND_POINTS = 2**18
+
+
+class _GridBands:
+    """Hands the reachable rows of a grid to ``write_table`` band by band, as they are done."""
+
+    def __init__(self, write_table: Callable, metric: str) -> None:
+        self.write_table = write_table
+        self.metric = metric
+        self.start = 0  # first row not handed over yet
+
+    def rows_done(self, grid: TaskGrid, rows: slice) -> None:
+        band_rows = max(1, BAND_POINTS // grid.x_axis.size)
+        if rows.stop - self.start >= band_rows or rows.stop == grid.y_axis.size:
+            band = slice(self.start, rows.stop)
+            self.write_table(lambda: _grid_rows_table(grid, band, self.metric))
+            self.start = rows.stop
+
+
+def _grid_rows_table(grid: TaskGrid, rows: slice, metric: str) -> dict[str, np.ndarray]:
+    """The reachable nodes of ``rows`` of the grid, one boolean gather per column."""
+    reachable = grid.reachable[rows]
+    columns = {
+        "x": np.broadcast_to(grid.x_axis[None, :], reachable.shape)[reachable],
+        "y": np.broadcast_to(grid.y_axis[rows, None], reachable.shape)[reachable],
+    }
+    columns.update({f"q{i + 1}": grid.q[rows, :, i][reachable] for i in range(grid.q.shape[-1])})
+    columns[metric] = grid.values[rows][reachable]
+    return columns
 
 
 def _ellipse_configurations(cfg: DictConfig, arm: Arm, metric: str) -> np.ndarray:
@@ -191,23 +242,13 @@ def _ellipse_configurations(cfg: DictConfig, arm: Arm, metric: str) -> np.ndarra
 def _workspace(cfg: DictConfig, job: Job, rec, outputs: JobOutputs) -> pd.DataFrame:
     arm, metric = job.arm, job.metric
     resolution = int(cfg.grid.resolution)
-    grid = _task_grid(cfg, arm, metric, resolution)
+    # The grid table is gathered and written on the writer thread, band by band.
+    bands = _GridBands(outputs.write_table, metric)
+    grid = _task_grid(cfg, arm, metric, resolution, rows_done=bands.rows_done)
     if grid is not None:
         heat_map = grid.values
         x_axis, y_axis = grid.x_axis, grid.y_axis
-        reachable = grid.reachable
-        values = grid.values[reachable]  # (N,) for the summary's statistics
-
-        def table() -> dict[str, np.ndarray]:
-            # The reachable nodes, one boolean gather per column (x and y from the axes).
-            columns = {
-                "x": np.broadcast_to(x_axis[None, :], reachable.shape)[reachable],
-                "y": np.broadcast_to(y_axis[:, None], reachable.shape)[reachable],
-            }
-            columns.update({f"q{i + 1}": grid.q[..., i][reachable] for i in range(arm.dof)})
-            columns[metric] = values
-            return columns
-
+        values = grid.values[grid.reachable]  # (N,) for the summary's statistics
         low, high = task_grid_extrema(grid)
         samples = "task_grid" if arm.dof == 2 else "task_grid_best_over_self_motion"
     else:
@@ -217,16 +258,11 @@ def _workspace(cfg: DictConfig, job: Job, rec, outputs: JobOutputs) -> pd.DataFr
         x_axis, y_axis = square_axes(arm, resolution)
         heat_map = bin_to_task_grid(points, values, x_axis, y_axis, reduce="max")
         samples = "joint_grid"
-
-        def table() -> dict[str, np.ndarray]:
-            columns = {"x": points[:, 0], "y": points[:, 1]}
-            columns.update({f"q{i + 1}": q[:, i] for i in range(arm.dof)})
-            columns[metric] = values
-            return columns
-
+        table = {"x": points[:, 0], "y": points[:, 1]}
+        table.update({f"q{i + 1}": q[:, i] for i in range(arm.dof)})
+        table[metric] = values
+        outputs.write_table(lambda: table)
         low, high = metric_extrema(values, points, q)
-    # Gathered and written on the writer thread, while this one logs the recording.
-    outputs.write_table(table)
     ellipse_q = _ellipse_configurations(cfg, arm, metric)
     ellipses = manipulability_ellipses(arm, ellipse_q, scale=float(cfg.grid.ellipse_scale))
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
+from concurrent.futures import Executor, Future
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -66,32 +67,79 @@ def atomic_output(path: Path) -> Iterator[Path]:
         temporary.unlink(missing_ok=True)
 
 
-def write_parquet(table: pd.DataFrame | Mapping[str, np.ndarray], path: Path) -> None:
-    """Write ``table`` (a frame, or equal-length columns by name) to ``path`` atomically.
-
-    Columns go to pyarrow directly, with dictionary encoding and min/max statistics only for
-    integer, boolean and string columns: the float columns of a grid or a time series
-    (coordinates, angles, metric) are nearly all distinct, trying a dictionary on each of
-    them was most of the write (1000² grid: 130 ms with, 50 ms without; benchmarks/README.md,
-    target 3), and these files are read whole, not filtered by row group on those columns.
-    """
+def _arrow_table(table: pd.DataFrame | Mapping[str, np.ndarray]):
     import pyarrow as pa
-    import pyarrow.parquet as pq
 
     if isinstance(table, Mapping):
-        arrow = pa.table(dict(table))
-    else:
-        arrow = pa.Table.from_pandas(table, preserve_index=False)
+        return pa.table(dict(table))
+    return pa.Table.from_pandas(table, preserve_index=False)
+
+
+def _encoding(schema) -> dict[str, Any]:
+    """Dictionary encoding and min/max statistics only for integer, boolean and string columns.
+
+    The float columns of a grid or a time series (coordinates, angles, metric) are nearly all
+    distinct: trying a dictionary on each of them was most of the write (1000² grid: 130 ms
+    with, 50 ms without; benchmarks/README.md, target 3), and these files are read whole, not
+    filtered by row group on those columns.
+    """
+    import pyarrow as pa
+
     repeated = [
         field.name
-        for field in arrow.schema
-        if pa.types.is_integer(field.type) or pa.types.is_boolean(field.type)
-        or pa.types.is_string(field.type) or pa.types.is_large_string(field.type)
+        for field in schema
+        if pa.types.is_integer(field.type)
+        or pa.types.is_boolean(field.type)
+        or pa.types.is_string(field.type)
+        or pa.types.is_large_string(field.type)
     ]
+    return {"use_dictionary": repeated or False, "write_statistics": repeated or False}
+
+
+def write_parquet(table: pd.DataFrame | Mapping[str, np.ndarray], path: Path) -> None:
+    """Write ``table`` (a frame, or equal-length columns by name) to ``path`` atomically."""
+    import pyarrow.parquet as pq
+
+    arrow = _arrow_table(table)
     with atomic_output(path) as temporary:
-        pq.write_table(
-            arrow, temporary, use_dictionary=repeated or False, write_statistics=repeated or False
-        )
+        pq.write_table(arrow, temporary, **_encoding(arrow.schema))
+
+
+class TableAppender:
+    """Row groups appended to one parquet file, in order, on ``executor``'s thread.
+
+    ``append(columns)`` queues ``columns()`` (equal-length arrays by name) and returns at once:
+    the caller goes on computing while the rows are gathered and written (pyarrow releases
+    the GIL). ``close()`` waits for every write, re-raises the first failure and closes the
+    file. ``path`` is a temporary one (see :func:`atomic_output`): the file is complete only
+    when closed.
+    """
+
+    def __init__(self, path: Path, executor: Executor) -> None:
+        self._path = path
+        self._executor = executor
+        self._pending: list[Future] = []
+        self._writer = None
+
+    def append(self, columns: Callable[[], Mapping[str, np.ndarray]]) -> None:
+        self._pending.append(self._executor.submit(self._write, columns))
+
+    def _write(self, columns: Callable[[], Mapping[str, np.ndarray]]) -> None:
+        import pyarrow.parquet as pq
+
+        arrow = _arrow_table(columns())
+        if self._writer is None:
+            self._writer = pq.ParquetWriter(self._path, arrow.schema, **_encoding(arrow.schema))
+        self._writer.write_table(arrow)
+
+    def close(self) -> None:
+        try:
+            for future in self._pending:
+                future.result()
+        finally:
+            if self._writer is not None:
+                self._writer.close()
+                self._writer = None
 
 
 def write_failure(output_dir: Path, record: dict[str, Any]) -> None:

@@ -254,3 +254,27 @@ def test_loader_reads_a_job_directory(tmp_path):
     grid = results.load(out, table="grid")
     assert "isotropy" in grid.columns
     assert json.loads(loaded["arm.lengths"].iloc[0]) == [3.0, 2.0]
+
+
+def test_grid_table_written_in_bands_is_the_reachable_grid_in_row_order(tmp_path):
+    """A grid large enough for several row groups: grid.parquet must be every reachable node,
+    bottom row first, exactly as the library grid has it."""
+    import pyarrow.parquet as pq
+
+    from manip.workspace import task_space_grid
+    from runner.jobs import BAND_POINTS
+
+    resolution = 700  # 490 000 points: two bands of 2**18
+    assert resolution**2 > BAND_POINTS
+    cfg = compose_config("task=workspace", f"grid.resolution={resolution}")
+    run_job(cfg, JobContext(tmp_path))
+    stored = pq.ParquetFile(tmp_path / "grid.parquet")
+    assert stored.metadata.num_row_groups == 2
+    table = pd.read_parquet(tmp_path / "grid.parquet")
+    grid = task_space_grid(rr_arm(), "isotropy", resolution)
+    reachable = grid.reachable
+    np.testing.assert_array_equal(table["x"], grid.points[..., 0][reachable])
+    np.testing.assert_array_equal(table["y"], grid.points[..., 1][reachable])
+    np.testing.assert_array_equal(table["q1"], grid.q[..., 0][reachable])
+    np.testing.assert_array_equal(table["q2"], grid.q[..., 1][reachable])
+    np.testing.assert_array_equal(table["isotropy"], grid.values[reachable])
