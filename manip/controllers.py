@@ -49,10 +49,37 @@ class Reference:
 
 @dataclass(frozen=True)
 class Command:
-    """A controller's output: ``qdot: (R, n)`` and ``sigma_min: (R,)`` of the Jacobian it used."""
+    """A controller's output: ``qdot: (R, n)``, ``sigma_min: (R,)`` of the Jacobian it used and
+    the end-effector position ``x: (R, 2)`` at the ``q`` it was given.
+
+    ``x`` is a by-product of the Jacobian (:func:`end_effector`), so the simulator records it
+    instead of running the forward kinematics over every state again; ``None`` (a controller
+    that does not provide it) makes the simulator compute it.
+    """
 
     qdot: np.ndarray
     sigma_min: np.ndarray
+    x: np.ndarray | None = None
+
+
+#: ``x = (J₁₀, −J₀₀)``: the first Jacobian column turned back by 90°.
+_UNTURN_INDEX = np.array([1, 0])
+_UNTURN_SIGN = np.array([1.0, -1.0])
+
+
+def end_effector(arm: Arm, q: np.ndarray, jacobian: np.ndarray) -> np.ndarray:
+    """End-effector position ``x(q): (R, 2)``, read off ``jacobian = arm.jacobian(q)`` if exact.
+
+    With joint variables (``angle_convention="relative"``) and a revolute first joint, the
+    first column is the whole chain turned by 90° about the base at the origin,
+    ``∂x/∂q₁ = Σᵢ sᵢ (−sin φᵢ, cos φᵢ) = (−x_y, x_x)`` (:meth:`Arm.jacobian`), so
+    ``x = (J₁₀, −J₀₀)`` needs no second evaluation of the sines and cosines. It equals
+    :meth:`Arm.forward_kinematics` up to the order of the summation (an ulp or two). Other
+    arms: the forward kinematics.
+    """
+    if arm.angle_convention == "relative" and arm.joints[0] == "R":
+        return jacobian[..., _UNTURN_INDEX, 0] * _UNTURN_SIGN
+    return arm.forward_kinematics(q)
 
 
 def _per_rollout(value: np.ndarray | float) -> np.ndarray:
@@ -84,10 +111,13 @@ class Controller:
     def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
         raise NotImplementedError  # pragma: no cover - interface
 
-    def task_velocity(self, arm: Arm, q: np.ndarray, reference: Reference) -> np.ndarray:
-        """``v = ẋ_d + K (x_d − x)``, ``(R, 2)``."""
-        error = reference.x - arm.forward_kinematics(q)
-        return reference.xdot + _per_rollout(self.gain) * error
+    def task_velocity(
+        self, arm: Arm, q: np.ndarray, reference: Reference, x: np.ndarray | None = None
+    ) -> np.ndarray:
+        """``v = ẋ_d + K (x_d − x)``, ``(R, 2)``; ``x`` is ``x(q)``, computed if not given."""
+        if x is None:
+            x = arm.forward_kinematics(q)
+        return reference.xdot + _per_rollout(self.gain) * (reference.x - x)
 
 
 @dataclass(frozen=True)
@@ -109,7 +139,8 @@ class JointSpace(Controller):
         difference = reference.q - q
         difference = np.where(arm.is_revolute, wrap_angle(difference), difference)
         qdot = reference.qdot + _per_rollout(self.gain) * difference
-        return Command(qdot, singular_values(arm.jacobian(q))[..., 1])
+        jacobian = arm.jacobian(q)
+        return Command(qdot, singular_values(jacobian)[..., 1], end_effector(arm, q, jacobian))
 
 
 @dataclass(frozen=True)
@@ -125,10 +156,12 @@ class TaskSpace(Controller):
             )
 
     def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
+        jacobian = arm.jacobian(q)
+        x = end_effector(arm, q, jacobian)
         qdot, sigma_min = _damped_where_singular(
-            arm.jacobian(q), self.task_velocity(arm, q, reference), self.singular_tolerance
+            jacobian, self.task_velocity(arm, q, reference, x), self.singular_tolerance
         )
-        return Command(qdot, sigma_min)
+        return Command(qdot, sigma_min, x)
 
 
 @dataclass(frozen=True)
@@ -136,10 +169,12 @@ class Pseudoinverse(Controller):
     """``q̇ = J⁺ (ẋ_d + K e)``, the minimum-norm joint velocity."""
 
     def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
+        jacobian = arm.jacobian(q)
+        x = end_effector(arm, q, jacobian)
         qdot, sigma_min = _damped_where_singular(
-            arm.jacobian(q), self.task_velocity(arm, q, reference), self.singular_tolerance
+            jacobian, self.task_velocity(arm, q, reference, x), self.singular_tolerance
         )
-        return Command(qdot, sigma_min)
+        return Command(qdot, sigma_min, x)
 
 
 @dataclass(frozen=True)
@@ -150,10 +185,11 @@ class DampedLeastSquares(Controller):
 
     def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
         jacobian = arm.jacobian(q)
+        x = end_effector(arm, q, jacobian)
         qdot = damped_pseudoinverse_apply(
-            jacobian, self.task_velocity(arm, q, reference), self.damping
+            jacobian, self.task_velocity(arm, q, reference, x), self.damping
         )
-        return Command(qdot, singular_values(jacobian)[..., 1])
+        return Command(qdot, singular_values(jacobian)[..., 1], x)
 
 
 @dataclass(frozen=True)
@@ -189,8 +225,9 @@ class NullSpace(Controller):
 
     def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
         jacobian = arm.jacobian(q)  # (R, 2, n)
+        x = end_effector(arm, q, jacobian)
         task, sigma_min = _damped_where_singular(
-            jacobian, self.task_velocity(arm, q, reference), self.singular_tolerance
+            jacobian, self.task_velocity(arm, q, reference, x), self.singular_tolerance
         )
         # Where J is singular N = I − J⁺J is undefined; skip the secondary task there.
         regular = sigma_min >= self.singular_tolerance
@@ -198,7 +235,7 @@ class NullSpace(Controller):
         projector = null_space_projector(safe_jacobian)  # (R, n, n)
         secondary = -_per_rollout(self.potential_gain) * self.potential_gradient(q)
         secondary = np.einsum("rij,rj->ri", projector, secondary)
-        return Command(task + np.where(regular[:, None], secondary, 0.0), sigma_min)
+        return Command(task + np.where(regular[:, None], secondary, 0.0), sigma_min, x)
 
 
 @dataclass(frozen=True)
@@ -236,10 +273,11 @@ class Augmented(Controller):
 
     def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
         jacobian = arm.jacobian(q)  # (R, 2, n)
+        x = end_effector(arm, q, jacobian)
         rows = np.broadcast_to(self._rows, (q.shape[0], *self._rows.shape))
         augmented = np.concatenate([jacobian, rows], axis=-2)  # (R, n, n)
         rhs = np.concatenate(
-            [self.task_velocity(arm, q, reference), np.zeros((q.shape[0], rows.shape[1]))],
+            [self.task_velocity(arm, q, reference, x), np.zeros((q.shape[0], rows.shape[1]))],
             axis=-1,
         )  # (R, n)
         # σ_min from the eigenvalues of J_a J_aᵀ (a symmetric eigensolver is about twice as
@@ -258,7 +296,7 @@ class Augmented(Controller):
             damped = gram[singular] + self.singular_tolerance**2 * np.eye(rows.shape[1] + 2)
             weights = np.linalg.solve(damped, rhs[singular, :, None])  # (S, n, 1)
             qdot[singular] = (np.swapaxes(augmented[singular], -1, -2) @ weights)[..., 0]
-        return Command(qdot, sigma_min)
+        return Command(qdot, sigma_min, x)
 
 
 CONTROLLERS: dict[str, type[Controller]] = {

@@ -23,7 +23,7 @@ from typing import Literal
 import numpy as np
 
 from manip.arm import Arm, wrap_angle
-from manip.controllers import Controller, Reference
+from manip.controllers import Command, Controller, Reference
 from manip.errors import ManipError
 from manip.linalg import damped_pseudoinverse_apply
 from manip.metrics import singular_values
@@ -141,14 +141,14 @@ def simulate(
             np.broadcast_to(x_desired, (rollouts, 2)), np.broadcast_to(xdot_desired, (rollouts, 2))
         )
 
-    def velocity(time: float, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, Reference]:
+    def velocity(time: float, state: np.ndarray) -> tuple[Command, Reference]:
         reference = reference_at(time)
-        command = controller.command(arm, state, reference)
-        return command.qdot, command.sigma_min, reference
+        return controller.command(arm, state, reference), reference
 
     shape = (steps + 1, rollouts)
     q_history = np.empty((*shape, arm.dof))
     qdot_history = np.empty((*shape, arm.dof))
+    x_history = np.empty((*shape, 2))
     x_desired_history = np.empty((*shape, 2))
     sigma_history = np.empty(shape)
     alive = np.ones(rollouts, dtype=bool)
@@ -159,7 +159,8 @@ def simulate(
         if progress is not None and k % report_every == 0:
             progress(k, steps + 1)
         time = t[k]
-        qdot, sigma_min, reference = velocity(time, q)
+        command, reference = velocity(time, q)
+        qdot, sigma_min = command.qdot, command.sigma_min
         # A frozen (diverged) rollout stays still; a non-finite command freezes it now.
         finite = np.all(np.isfinite(qdot), axis=-1)
         newly = alive & ~finite
@@ -168,6 +169,9 @@ def simulate(
         qdot = np.where(alive[:, None], qdot, 0.0)
         q_history[k] = q
         qdot_history[k] = qdot
+        # x(q) of this very state, from the controller's Jacobian: no forward kinematics over
+        # all states afterwards.
+        x_history[k] = arm.forward_kinematics(q) if command.x is None else command.x
         x_desired_history[k] = reference.x
         sigma_history[k] = np.where(np.isfinite(sigma_min), sigma_min, 0.0)
         if k == steps:
@@ -175,9 +179,9 @@ def simulate(
         if integrator == "euler":
             step = dt * qdot
         else:
-            k2, _, _ = velocity(time + 0.5 * dt, q + 0.5 * dt * qdot)
-            k3, _, _ = velocity(time + 0.5 * dt, q + 0.5 * dt * k2)
-            k4, _, _ = velocity(time + dt, q + dt * k3)
+            k2 = velocity(time + 0.5 * dt, q + 0.5 * dt * qdot)[0].qdot
+            k3 = velocity(time + 0.5 * dt, q + 0.5 * dt * k2)[0].qdot
+            k4 = velocity(time + dt, q + dt * k3)[0].qdot
             step = dt / 6.0 * (qdot + 2.0 * k2 + 2.0 * k3 + k4)
         q_next = q + step
         ok = alive & np.all(np.isfinite(q_next) & (np.abs(q_next) < DIVERGENCE_BOUND), axis=-1)
@@ -188,8 +192,7 @@ def simulate(
 
     if progress is not None:
         progress(steps + 1, steps + 1)
-    x_history = arm.forward_kinematics(q_history)  # (T+1, R, 2)
-    error = x_desired_history - x_history
+    error = x_desired_history - x_history  # (T+1, R, 2)
     near_singular = sigma_history < controller.singular_tolerance
     jump = np.zeros(shape, dtype=bool)
     jump[1:] = np.linalg.norm(np.diff(qdot_history, axis=0), axis=-1) > speed_jump

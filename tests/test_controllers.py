@@ -287,3 +287,44 @@ def test_compatible_controllers_pass_check_and_registry_is_complete():
         "nullspace",
         "dls",
     }
+
+
+@pytest.mark.parametrize(
+    ("controller", "arm"),
+    [
+        (JointSpace(), rr_arm()),
+        (JointSpace(), rp_arm()),
+        (TaskSpace(), rr_arm()),
+        (TaskSpace(), rr_arm(angle_convention="absolute")),
+        (Pseudoinverse(), rrr_arm()),
+        (Pseudoinverse(), rrr_arm(angle_convention="absolute")),
+        (Pseudoinverse(), Arm("PRR", (0.5, 1.0, 1.0), limits=((0.0, 1.0), (-PI, PI), (-PI, PI)))),
+        (Augmented(), rrr_arm()),
+        (NullSpace(), rrr_arm()),
+        (DampedLeastSquares(), rrr_arm()),
+    ],
+    ids=[
+        "joint-rr",
+        "joint-rp",
+        "task-rr",
+        "task-rr-abs",
+        "pinv-rrr",
+        "pinv-rrr-abs",
+        "pinv-prr",
+        "aug-rrr",
+        "ns-rrr",
+        "dls-rrr",
+    ],
+)
+def test_command_position_is_the_forward_kinematics(controller, arm):
+    rng = np.random.default_rng(23)
+    q = rng.uniform(arm.lower, arm.upper, (40, arm.dof))
+    reference = random_reference(arm, 40, seed=24)
+    if controller.needs_joint_reference:
+        reference = Reference(reference.x, reference.xdot, q + 0.1, np.zeros_like(q))
+    command = controller.command(arm, q, reference)
+    # Read off the Jacobian (or the FK itself): equal up to the order of a 3-term sum.
+    np.testing.assert_allclose(command.x, arm.forward_kinematics(q), rtol=0, atol=2e-15)
+    # ... and the task velocity used is built on it.
+    x_given = controller.task_velocity(arm, q, reference, command.x)
+    np.testing.assert_allclose(x_given, controller.task_velocity(arm, q, reference), atol=1e-14)

@@ -411,6 +411,21 @@ BATCH_CASES = {
 
 @pytest.mark.parametrize("integrator", ["euler", "rk4"])
 @pytest.mark.parametrize("name", sorted(BATCH_CASES))
+def test_recorded_position_is_the_forward_kinematics_of_the_recorded_state(name, integrator):
+    # x is taken from the controller's command at each step's own state (RK4's intermediate
+    # stages are not recorded), not recomputed afterwards.
+    make_arm, make_controller = BATCH_CASES[name]
+    arm = make_arm()
+    path = circle((1.5, 0.5), 0.5, period=2.0)
+    rng = np.random.default_rng(6)
+    q0 = configurations_reaching(arm, path.position(0.0), 4, rng) + rng.normal(0, 0.3, (4, arm.dof))
+    rollouts = simulate(arm, path, make_controller(), q0, 0.02, 1.0, integrator)
+    np.testing.assert_allclose(rollouts.x, arm.forward_kinematics(rollouts.q), rtol=0, atol=2e-15)
+    np.testing.assert_array_equal(rollouts.error, rollouts.x_desired - rollouts.x)
+
+
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+@pytest.mark.parametrize("name", sorted(BATCH_CASES))
 def test_batch_of_rollouts_equals_each_rollout_alone(name, integrator):
     make_arm, make_controller = BATCH_CASES[name]
     arm = make_arm()
