@@ -34,6 +34,7 @@ import numpy as np
 from manip.arm import Arm, Elbow, wrap_angle
 from manip.errors import IncompatibleControllerError
 from manip.linalg import damped_pseudoinverse_apply, null_space_projector
+from manip.linalg3 import smallest_singular_value_of_entries, solve_of_entries
 from manip.metrics import singular_values
 
 
@@ -274,15 +275,46 @@ class Augmented(Controller):
     def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
         jacobian = arm.jacobian(q)  # (R, 2, n)
         x = end_effector(arm, q, jacobian)
-        rows = np.broadcast_to(self._rows, (q.shape[0], *self._rows.shape))
+        task = self.task_velocity(arm, q, reference, x)  # (R, 2)
+        if self._rows.shape == (1, 3):
+            qdot, sigma_min = self._solve_3x3(jacobian, task)
+        else:
+            qdot, sigma_min = self._solve_general(jacobian, task)
+        return Command(qdot, sigma_min, x)
+
+    def _solve_3x3(self, jacobian: np.ndarray, task: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(q̇, σ_min)`` for a 3 x 3 ``J_a`` (three joints, one constraint row), closed form.
+
+        ``σ_min`` by :func:`manip.linalg3.smallest_singular_value_of_entries` (about ``ε σ_max``
+        absolute error) and ``q̇ = adj(J_a) [v; 0] / det J_a`` (Cramer's rule) instead of
+        batched LAPACK, which costs more per 3 x 3 than all of this arithmetic.
+        """
+        count = jacobian.shape[0]
+        entries = np.empty((3, 3, count))  # (3, 3, R): entries first, see manip.linalg3
+        entries[:2] = jacobian.transpose(1, 2, 0)
+        entries[2] = self._rows[0][:, None]
+        # For all rollouts at once (a singular one may divide by det = 0, overwritten below).
+        with np.errstate(divide="ignore", invalid="ignore"):
+            solution, determinant = solve_of_entries(entries, task.T)  # (3, R), (R,)
+        sigma_min = smallest_singular_value_of_entries(entries, determinant)  # (R,)
+        singular = sigma_min < self.singular_tolerance
+        qdot = solution.T  # (R, 3)
+        if singular.any():
+            augmented = np.moveaxis(entries[:, :, singular], -1, 0)  # (S, 3, 3)
+            rhs = np.concatenate([task[singular], np.zeros((len(augmented), 1))], axis=-1)
+            qdot[singular] = self._damped(augmented, rhs)
+        return qdot, sigma_min
+
+    def _solve_general(
+        self, jacobian: np.ndarray, task: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(q̇, σ_min)`` for any square ``J_a`` by batched LAPACK."""
+        rows = np.broadcast_to(self._rows, (jacobian.shape[0], *self._rows.shape))
         augmented = np.concatenate([jacobian, rows], axis=-2)  # (R, n, n)
-        rhs = np.concatenate(
-            [self.task_velocity(arm, q, reference, x), np.zeros((q.shape[0], rows.shape[1]))],
-            axis=-1,
-        )  # (R, n)
+        rhs = np.concatenate([task, np.zeros((jacobian.shape[0], rows.shape[1]))], axis=-1)
         # σ_min from the eigenvalues of J_a J_aᵀ (a symmetric eigensolver is about twice as
-        # fast as a batched SVD of small matrices); its absolute error ~ε σ_max² is far below
-        # the tolerance it is compared with.
+        # fast as a batched SVD of small matrices); its absolute error ~ε σ_max² in σ_min² is
+        # far below the tolerance it is compared with.
         gram = augmented @ np.swapaxes(augmented, -1, -2)  # (R, n, n)
         sigma_min = np.sqrt(np.maximum(np.linalg.eigvalsh(gram)[:, 0], 0.0))
         singular = sigma_min < self.singular_tolerance
@@ -292,11 +324,18 @@ class Augmented(Controller):
             # LU on J_a itself, not on J_a J_aᵀ, so the conditioning is not squared.
             qdot[regular] = np.linalg.solve(augmented[regular], rhs[regular, :, None])[..., 0]
         if singular.any():
-            # Damped: J_aᵀ (J_a J_aᵀ + λ² I)⁻¹ v, each 1/σ becomes σ/(σ² + λ²).
-            damped = gram[singular] + self.singular_tolerance**2 * np.eye(rows.shape[1] + 2)
-            weights = np.linalg.solve(damped, rhs[singular, :, None])  # (S, n, 1)
-            qdot[singular] = (np.swapaxes(augmented[singular], -1, -2) @ weights)[..., 0]
-        return Command(qdot, sigma_min, x)
+            qdot[singular] = self._damped(augmented[singular], rhs[singular])
+        return qdot, sigma_min
+
+    def _damped(self, augmented: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """``J_aᵀ (J_a J_aᵀ + λ² I)⁻¹ [v; 0]``, ``(S, n)``: each ``1/σ`` becomes ``σ/(σ² + λ²)``.
+
+        For the few near-singular rollouts only, so batched LAPACK is fine here.
+        """
+        gram = augmented @ np.swapaxes(augmented, -1, -2)  # (S, n, n)
+        damped = gram + self.singular_tolerance**2 * np.eye(augmented.shape[-1])
+        weights = np.linalg.solve(damped, rhs[..., None])  # (S, n, 1)
+        return (np.swapaxes(augmented, -1, -2) @ weights)[..., 0]
 
 
 CONTROLLERS: dict[str, type[Controller]] = {

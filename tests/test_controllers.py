@@ -289,6 +289,60 @@ def test_compatible_controllers_pass_check_and_registry_is_complete():
     }
 
 
+def test_augmented_closed_form_matches_lapack_also_near_algorithmic_singularities():
+    arm = rrr_arm()
+    rng = np.random.default_rng(19)
+    # Random configurations plus ones close to the algorithmic singularity of C = (1, 0, 0)
+    # (last two links folded, q3 = pi), where sigma_min of [J; C] sweeps through the tolerance.
+    folded = np.column_stack(
+        [
+            rng.uniform(-PI, PI, 200),
+            rng.uniform(-PI, PI, 200),
+            PI + 10.0 ** rng.uniform(-7, -1, 200),
+        ]
+    )
+    q = np.concatenate([rng.uniform(-PI, PI, (300, 3)), folded])
+    reference = random_reference(arm, len(q), seed=20)
+    controller = Augmented(gain=2.0, constraint=((1.0, 0.0, 0.0),), singular_tolerance=1e-3)
+    command = controller.command(arm, q, reference)
+    augmented = np.concatenate(
+        [arm.jacobian(q), np.broadcast_to([1.0, 0.0, 0.0], (len(q), 1, 3))], 1
+    )
+    sigma = np.linalg.svd(augmented, compute_uv=False)
+    eps = np.finfo(float).eps
+    assert np.all(np.abs(command.sigma_min - sigma[:, -1]) <= 64 * eps * sigma[:, 0])
+    regular = command.sigma_min >= 1e-3
+    assert 50 < np.count_nonzero(~regular) < 200  # both branches are exercised
+    v = controller.task_velocity(arm, q, reference)
+    rhs = np.concatenate([v, np.zeros((len(q), 1))], axis=1)
+    expected = np.linalg.solve(augmented[regular], rhs[regular, :, None])[..., 0]
+    np.testing.assert_allclose(command.qdot[regular], expected, rtol=1e-9, atol=1e-9)
+    u, s, vt = np.linalg.svd(augmented[~regular])
+    damped = np.einsum(
+        "sji,sj->si", vt, s / (s**2 + 1e-6) * np.einsum("sji,sj->si", u, rhs[~regular])
+    )
+    np.testing.assert_allclose(command.qdot[~regular], damped, atol=1e-9)
+
+
+def test_augmented_with_two_constraint_rows_takes_the_general_path():
+    arm = Arm("RRRR", (1.0, 1.0, 1.0, 1.0))
+    q = np.random.default_rng(21).uniform(-PI, PI, (50, 4))
+    rows = ((1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, -1.0))
+    controller = Augmented(gain=1.5, constraint=rows)
+    reference = random_reference(arm, 50, seed=22)
+    command = controller.command(arm, q, reference)
+    augmented = np.concatenate([arm.jacobian(q), np.broadcast_to(rows, (50, 2, 4))], axis=1)
+    sigma = np.linalg.svd(augmented, compute_uv=False)[:, -1]
+    np.testing.assert_allclose(command.sigma_min, sigma, atol=1e-10)
+    regular = sigma > 1e-2
+    v = controller.task_velocity(arm, q, reference)
+    np.testing.assert_allclose(
+        np.einsum("rij,rj->ri", augmented[regular], command.qdot[regular]),
+        np.concatenate([v, np.zeros((50, 2))], axis=1)[regular],
+        atol=1e-9,
+    )
+
+
 @pytest.mark.parametrize(
     ("controller", "arm"),
     [
