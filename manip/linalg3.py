@@ -102,10 +102,13 @@ def smallest_singular_value_of_entries(
     if determinant is None:
         determinant = adjugate_of_entries(entries, 1)[1]
     gram = np.einsum("ikn,jkn->ijn", entries, entries)  # (3, 3, N) G = A Aᵀ
-    mean = np.trace(gram) * (1.0 / 3.0)  # (N,)
+    mean = _total(gram.reshape(9, -1)[::4]) * (1.0 / 3.0)  # (N,) tr G / 3
     centred = _minus_diagonal(gram, mean)  # (3, 3, N) B = G − m I
     spread_sq = np.add.reduce(centred * centred, axis=(0, 1)) * (1.0 / 6.0)  # (N,) p
-    det_centred = _total(centred[0] * cross(centred[1], centred[2]))  # (N,)
+    # det B = tr(B³) / 3 for a traceless B (Cayley–Hamilton); the rounding of tr B adds an
+    # error of the order of that already in B's entries (ε m each), in 3 calls instead of 9.
+    cube = np.einsum("ikn,kjn->ijn", centred, centred) * centred  # (3, 3, N) (B²)ᵢⱼ Bⱼᵢ
+    det_centred = np.add.reduce(cube, axis=(0, 1)) * (1.0 / 3.0)  # (N,)
     spread = np.sqrt(spread_sq)
     # p = 0 (G = m I, any vector an eigenvector) gives 0 / tiny = 0 instead of 0 / 0.
     ratio = det_centred / np.maximum(2.0 * spread_sq * spread, _TINY)
