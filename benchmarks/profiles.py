@@ -92,7 +92,7 @@ def workspace_job(args) -> None:
 
 
 def rollouts(args) -> None:
-    from manip import controllers, linalg, metrics, simulation
+    from manip import controllers, linalg, linalg3, metrics, simulation
     from manip.arm import Arm
     from runner.build import build_job
     from runner.jobs import initial_configurations, simulate_job
@@ -124,6 +124,9 @@ def rollouts(args) -> None:
         metrics.singular_values,
         linalg.damped_pseudoinverse_apply,
         linalg.solve_gram,
+        linalg3.solve_of_entries,
+        linalg3.smallest_singular_value_of_entries,
+        *([controllers.Augmented._solve_3x3] if controller_class is controllers.Augmented else []),
     ]
     print(line_profile(functions, run))
     print(tree_profile(run))
