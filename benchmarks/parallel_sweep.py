@@ -42,6 +42,29 @@ def sweep(launcher: str, jobs: int, duration: float, sweep_dir: Path) -> float:
     return elapsed
 
 
+def _spin(seconds_of_work: float) -> float:
+    """A pure-Python loop of about ``seconds_of_work`` on an idle core; returns its time."""
+    started = time.perf_counter()
+    total = 0
+    for i in range(int(seconds_of_work * 25_000_000)):
+        total += i
+    return time.perf_counter() - started
+
+
+def parallel_capacity(work: float) -> float:
+    """How many processes' worth of throughput two concurrent processes get right now.
+
+    2.0 on two free cores; less when the host's other tenants (or two vCPUs sharing one
+    physical core) slow both down. The sweep ratio cannot exceed it.
+    """
+    import multiprocessing
+
+    alone = min(_spin(work) for _ in range(2))
+    with multiprocessing.get_context("spawn").Pool(2) as pool:
+        together = max(pool.map(_spin, [work, work]))
+    return 2.0 * alone / together
+
+
 def same_tables(left: Path, right: Path) -> bool:
     import pandas as pd
 
@@ -65,6 +88,11 @@ def main() -> None:
                 best[launcher] = min(best[launcher], sweep(launcher, jobs, duration, directory))
         for launcher, value in best.items():
             print(f"{launcher:>8} launcher: {seconds(value)}")
+        capacity = parallel_capacity(0.05 if args.quick else 1.0)
+        print(
+            f"two concurrent CPU-bound processes ran at {capacity:.2f}x the throughput of one "
+            "(measured just now; 2.0 = two free cores, the ceiling of the ratio below)"
+        )
         ratio_line(
             "6a", f"{jobs}-job sweep, sequential / parallel", best["basic"] / best["parallel"],
             ">= 1.5",

@@ -131,18 +131,13 @@ def _in_a_launcher_worker(config: DictConfig, sweep_dir: Path) -> tuple[int, lis
     importing them would cost it 1.5 s at the very end; the workers have them loaded, and
     loky keeps them alive between calls with the same settings. Any other launcher: here.
     """
-    launcher = config.hydra.launcher
-    if not str(launcher.get("_target_", "")).endswith("JoblibLauncher"):
-        return finish_sweep(sweep_dir)
-    from hydra_plugins.hydra_joblib_launcher._core import process_joblib_cfg
-    from joblib import Parallel, delayed
-    from omegaconf import OmegaConf
+    from hydra_plugins.manip_sweeper import joblib_settings
 
-    settings = OmegaConf.to_container(launcher, resolve=True)
-    assert isinstance(settings, dict)
-    settings.pop("_target_", None)
-    settings["backend"] = "loky"  # as the launcher does: the same settings reuse its workers
-    process_joblib_cfg(settings)
+    settings = joblib_settings(config.hydra.launcher)
+    if settings is None:
+        return finish_sweep(sweep_dir)
+    from joblib import Parallel, delayed
+
     (result,) = Parallel(**settings)([delayed(finish_sweep)(sweep_dir)])
     return result
 

@@ -27,6 +27,9 @@ lists, ``override_dirname``) for every job, as Hydra does.
 
 import copy
 import os
+import threading
+import uuid
+from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -58,6 +61,15 @@ class FastSweeperConf:
 ConfigStore.instance().store(group="hydra/sweeper", name="fast", node=FastSweeperConf)
 
 
+#: Compositions by sweep (a loader's id) and key, shared by the copies of one loader that a
+#: worker process unpickles for each of its jobs. Hydra's plugin scan executes this module
+#: again in the module's own namespace (once per job in a joblib worker), so an existing
+#: cache is kept rather than replaced.
+_COMPOSED: defaultdict[str, dict[tuple, tuple[DictConfig, dict]]] = globals().get(
+    "_COMPOSED", defaultdict(dict)
+)
+
+
 class CachingConfigLoader(ConfigLoaderImpl):
     """Hydra's config loader, composing the defaults tree once per set of group choices.
 
@@ -73,13 +85,20 @@ class CachingConfigLoader(ConfigLoaderImpl):
 
     def __init__(self, config_search_path) -> None:
         super().__init__(config_search_path)
-        self._composed: dict[tuple, tuple[DictConfig, dict]] = {}
+        self._sweep = uuid.uuid4().hex
+        self._composed: dict[tuple, tuple[DictConfig, dict]] = _COMPOSED[self._sweep]
         self._keeps_search_path: dict[tuple, bool] = {}
         self._base_sources = [source.path for source in self.repository.get_sources()]
 
     def __getstate__(self) -> dict:
-        # Launchers pickle their context to the workers: each starts with empty caches.
-        return {**self.__dict__, "_composed": {}}
+        # Launchers pickle their context to the workers with every job (joblib) ...
+        return {key: value for key, value in self.__dict__.items() if key != "_composed"}
+
+    def __setstate__(self, state: dict) -> None:
+        # ... so a worker finds the compositions of the jobs it ran before in its own
+        # process-wide cache, by the sweep's id (loky keeps workers between jobs).
+        self.__dict__.update(state)
+        self._composed = _COMPOSED[self._sweep]
 
     def _parse_overrides_and_create_caching_repo(self, config_name, overrides):
         """Hydra's, without reading the primary config again once it is known not to extend
@@ -184,9 +203,34 @@ class CachingConfigLoader(ConfigLoaderImpl):
         return cfg
 
 
+def joblib_settings(launcher: DictConfig) -> dict | None:
+    """The ``joblib.Parallel`` arguments hydra-joblib-launcher uses for ``launcher`` (the
+    ``hydra.launcher`` node), or None for another launcher.
+
+    Called with the same arguments, joblib reuses the launcher's loky workers, which stay
+    alive between calls: a warm-up before the launch and the sweep table after it run there.
+    """
+    if not str(launcher.get("_target_", "")).endswith("JoblibLauncher"):
+        return None
+    from hydra_plugins.hydra_joblib_launcher._core import process_joblib_cfg
+
+    settings = OmegaConf.to_container(launcher, resolve=True)
+    assert isinstance(settings, dict)
+    settings.pop("_target_", None)
+    settings["backend"] = "loky"  # as the launcher sets it
+    process_joblib_cfg(settings)
+    return settings
+
+
+def _warm_up_worker() -> None:
+    # What every manip job imports first (pandas, rerun: a second of each worker's first job).
+    import runner.jobs  # noqa: F401
+
+
 class FastSweeper(BasicSweeper):
     """:class:`BasicSweeper` with a cheaper check of each batch and a caching config loader
-    for its launcher (see the module docstring)."""
+    for its launcher (see the module docstring). With the joblib launcher, its workers are
+    started and import manip's job code while this process checks the sweep."""
 
     def setup(
         self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig
@@ -197,6 +241,20 @@ class FastSweeper(BasicSweeper):
             task_function=task_function,
             config=config,
         )
+        self._warm_up: threading.Thread | None = None
+        settings = joblib_settings(config.hydra.launcher)
+        if settings is not None:
+            from joblib import Parallel, delayed, effective_n_jobs
+
+            workers = effective_n_jobs(settings.get("n_jobs"))
+            self._warm_up = threading.Thread(
+                target=lambda: Parallel(**settings)(
+                    delayed(_warm_up_worker)() for _ in range(workers)
+                ),
+                name="manip-warm-up",
+                daemon=True,
+            )
+            self._warm_up.start()
 
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
         if not batch:
@@ -218,6 +276,11 @@ class FastSweeper(BasicSweeper):
                     continue
                 checked.add(text)
                 self._check_override(loader, parser, typed, text, group_options)
+        if getattr(self, "_warm_up", None) is not None:
+            # The launch comes next: the workers must be free of the warm-up (one Parallel
+            # at a time on loky's executor).
+            self._warm_up.join()
+            self._warm_up = None
 
     @staticmethod
     def _check_override(loader, parser, typed, text: str, group_options: dict) -> None:
