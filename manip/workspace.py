@@ -11,7 +11,7 @@ Two ways to cover the workspace:
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Literal
@@ -93,26 +93,16 @@ def task_space_grid(
     resolution: int,
     elbow: Elbow = "up",
     progress: Callable[[int, int], None] | None = None,
+    rows_done: Callable[[TaskGrid, slice], None] | None = None,
 ) -> TaskGrid:
     """The metric at every reachable point of a ``resolution²`` task-plane grid (2-DOF arms).
 
-    ``progress(done, total)`` is called after each block of points. For the RR arm the metric
-    comes from the elbow angle alone (:func:`_rr_block`); other 2-DOF arms evaluate the
-    closed-form IK and the Jacobian at every point.
-    """
-    count = resolution * resolution
-    for grid, rows in task_space_grid_rows(arm, metric, resolution, elbow):
-        if progress is not None:
-            progress(min(rows.stop * grid.x_axis.size, count), count)
-    return grid
-
-
-def task_space_grid_rows(
-    arm: Arm, metric: str, resolution: int, elbow: Elbow = "up"
-) -> Iterator[tuple[TaskGrid, slice]]:
-    """:func:`task_space_grid` a block of rows at a time: yields the grid being filled and
-    the rows that are final, bottom to top (a caller can start on them, e.g. write them out,
-    while the rest is computed). The grid is complete after the last block.
+    For the RR arm the metric comes from the elbow angle alone (:func:`_rr_block`); other
+    2-DOF arms evaluate the closed-form IK and the Jacobian at every point. The grid is
+    computed a block of rows at a time, bottom to top: after each block ``progress(done,
+    total)`` is called with counts of points, and ``rows_done(grid, rows)`` with the grid
+    being filled and the rows that are now final (a caller can start on them, e.g. write them
+    out, while the rest is computed).
     """
     metric_function(metric)  # an unknown name fails here, before any work
     x_axis, y_axis = square_axes(arm, resolution)
@@ -132,7 +122,11 @@ def task_space_grid_rows(
             arm, metric, elbow, x_axis, y_axis[rows], q[rows], reachable[rows], values[rows]
         )
         _mark_unreachable(reachable[rows], q[rows], values[rows])
-        yield grid, rows
+        if rows_done is not None:
+            rows_done(grid, rows)
+        if progress is not None:
+            progress(rows.stop * nx, ny * nx)
+    return grid
 
 
 def _mark_unreachable(reachable: np.ndarray, q: np.ndarray, values: np.ndarray) -> None:

@@ -32,7 +32,7 @@ from manip.workspace import (
     self_motion_task_grid,
     square_axes,
     task_grid_extrema,
-    task_space_grid_rows,
+    task_space_grid,
 )
 from runner import recording
 from runner.build import Job, build_job, plain
@@ -172,15 +172,8 @@ def _task_grid(
     """
     with progress_bar(f"{metric} grid", "pt" if arm.dof == 2 else "sample") as progress:
         if arm.dof == 2:
-            count = resolution * resolution
-            for grid, rows in task_space_grid_rows(
-                arm, metric, resolution, elbow=plain(cfg.grid.elbow)
-            ):
-                if rows_done is not None:
-                    rows_done(grid, rows)
-                if progress is not None:
-                    progress(min(rows.stop * resolution, count), count)
-            return grid
+            elbow = plain(cfg.grid.elbow)
+            return task_space_grid(arm, metric, resolution, elbow, progress, rows_done)
         if arm.joints == "R" * arm.dof:
             samples = int(cfg.grid.joint_resolution)
             grid = self_motion_task_grid(arm, metric, resolution, samples, progress=progress)
