@@ -455,7 +455,7 @@ def rr_elbow(
 
     ``cos q₂ = (r² − a₁² − a₂²) / (2 a₁ a₂)`` (clipped to [−1, 1], so an unreachable target
     gets the nearest boundary solution); ``sign = −1`` takes ``q₂ ≤ 0`` (elbow up).
-    ``r_sq`` is overwritten.
+    ``r_sq`` must be a float array of at least one dimension; it is overwritten.
     """
     cos_q2 = r_sq - (a1 * a1 + a2 * a2)
     cos_q2 *= 1.0 / (2.0 * a1 * a2)

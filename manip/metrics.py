@@ -55,7 +55,8 @@ def _isotropy(lambda_max: np.ndarray, determinant: np.ndarray) -> np.ndarray:
     # Where λ_max = 0 (a zero Jacobian) det ≤ λ_max² is 0 too, so the ratio is left at √0 = 0.
     np.divide(ratio, lambda_max, out=ratio, where=lambda_max > 0.0)
     # At an isotropic point (det = λ_max²) rounding may give one ulp above 1.
-    return np.minimum(ratio, 1.0, out=ratio)
+    np.minimum(ratio, 1.0, out=ratio)
+    return ratio[()]  # a scalar for one Jacobian, as the other metrics give
 
 
 def _yoshikawa(lambda_max: np.ndarray, determinant: np.ndarray) -> np.ndarray:

@@ -7,6 +7,7 @@ They do not depend on Hydra's runtime state, so tests can call them on a config 
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import logging
@@ -67,6 +68,10 @@ def run_job(cfg: DictConfig, context: JobContext, job: Job | None = None) -> pd.
     if previous is not None:
         log.info("%s: already finished in %s, skipped", context.name, context.output_dir)
         return previous
+    # Results of another config would stand for this job until replaced: remove them now, so
+    # that a run that fails or is killed midway reads as failed or missing, not as those.
+    for name in (SUMMARY, GRID, TIMESERIES, RECORDING):
+        (context.output_dir / name).unlink(missing_ok=True)
     context.output_dir.mkdir(parents=True, exist_ok=True)
     rec = recording.open_recording(APPLICATION_ID, context.name, config_columns)
     compute = _workspace if job.task == "workspace" else _tracking
@@ -89,8 +94,16 @@ def run_job(cfg: DictConfig, context: JobContext, job: Job | None = None) -> pd.
         )
         try:
             summary = compute(cfg, job, rec, outputs)
+        except BaseException:
+            # The job's own error is the one to report; the files are discarded either way.
+            with contextlib.suppress(Exception):
+                recording.close_recording(rec)
+            with contextlib.suppress(Exception):
+                table.close()
+            raise
+        try:
+            recording.close_recording(rec)
         finally:
-            recording.close_recording(rec)  # also on failure: rerun lets go of the file
             table.close()  # waits for the writes; a failed one fails the job here
     job_columns = {"job": context.job_number}
     run_columns = {
@@ -441,7 +454,11 @@ def _tracking(cfg: DictConfig, job: Job, rec, outputs: JobOutputs) -> pd.DataFra
             "error": long(error_norm),
             "error_x": e_long[:, 0],
             "error_y": e_long[:, 1],
-            job.metric: long(metric_values),
+            # metric=sigma_min is the position Jacobian's; "sigma_min" is the controller's
+            # (of [J; C] for the augmented one), so the metric gets its own column name.
+            (job.metric if job.metric != "sigma_min" else "metric_sigma_min"): long(
+                metric_values
+            ),
             "sigma_min": long(result.sigma_min),
             "singular": long(result.singular),
             "near_singular": long(result.near_singular),

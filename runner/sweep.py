@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
+from runner.context import JobContext
 from runner.tables import FAILURE, SUMMARY, write_parquet
 
 if TYPE_CHECKING:
@@ -70,13 +71,31 @@ def collect(sweep_dir: Path) -> pd.DataFrame:
         else:
             # Started but neither finished nor recorded a failure: killed, or still running.
             frame = pd.DataFrame(
-                [{"job": _job_number(job_dir), "status": "missing", "error": "no result on disk"}]
+                [
+                    {
+                        "job": _job_number(job_dir),
+                        "status": "missing",
+                        "error": "no result on disk",
+                        "overrides": _overrides_of(job_dir),
+                    }
+                ]
             )
         frame.insert(0, "job_dir", job_dir.name)
         frames.append(frame)
     if not frames:
         return pd.DataFrame(columns=["job_dir", "job", "status", "error"])
     return pd.concat(frames, ignore_index=True)
+
+
+def _overrides_of(job_dir: Path) -> str:
+    """The job's overrides as Hydra saved them (``.hydra/overrides.yaml``), named as
+    :attr:`runner.context.JobContext.name` names them; ``""`` if Hydra saved none."""
+    saved = job_dir / ".hydra" / "overrides.yaml"
+    if not saved.exists():
+        return ""
+    from omegaconf import OmegaConf
+
+    return JobContext(job_dir, [str(item) for item in OmegaConf.load(saved)]).name
 
 
 def _job_number(job_dir: Path) -> int | None:

@@ -6,7 +6,7 @@ import json
 import os
 import tempfile
 from collections.abc import Callable, Iterator, Mapping
-from concurrent.futures import Executor, Future
+from concurrent.futures import Executor, Future, wait
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -110,9 +110,9 @@ class TableAppender:
 
     ``append(columns)`` queues ``columns()`` (equal-length arrays by name) and returns at once:
     the caller goes on computing while the rows are gathered and written (pyarrow releases
-    the GIL). ``close()`` waits for every write, re-raises the first failure and closes the
-    file. ``path`` is a temporary one (see :func:`atomic_output`): the file is complete only
-    when closed.
+    the GIL). ``close()`` waits for every queued write, closes the file and re-raises the first
+    failure; after a failure the writes still queued do nothing. ``path`` is a temporary one
+    (see :func:`atomic_output`): the file is complete only when closed without an error.
     """
 
     def __init__(self, path: Path, executor: Executor) -> None:
@@ -120,26 +120,37 @@ class TableAppender:
         self._executor = executor
         self._pending: list[Future] = []
         self._writer = None
+        self._failed = False
 
     def append(self, columns: Callable[[], Mapping[str, np.ndarray]]) -> None:
         self._pending.append(self._executor.submit(self._write, columns))
 
     def _write(self, columns: Callable[[], Mapping[str, np.ndarray]]) -> None:
+        if self._failed:
+            return  # an earlier band failed: the file will not be completed
         import pyarrow.parquet as pq
 
-        arrow = _arrow_table(columns())
-        if self._writer is None:
-            self._writer = pq.ParquetWriter(self._path, arrow.schema, **_encoding(arrow.schema))
-        self._writer.write_table(arrow)
+        try:
+            arrow = _arrow_table(columns())
+            if self._writer is None:
+                self._writer = pq.ParquetWriter(
+                    self._path, arrow.schema, **_encoding(arrow.schema)
+                )
+            self._writer.write_table(arrow)
+        except BaseException:
+            self._failed = True
+            raise
 
     def close(self) -> None:
-        try:
-            for future in self._pending:
-                future.result()
-        finally:
-            if self._writer is not None:
-                self._writer.close()
-                self._writer = None
+        wait(self._pending)  # every write has finished or failed: none touches the file now
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+        for future in self._pending:
+            future.result()  # the first failure, if any
+        if not self._pending:
+            # A zero-byte file under the table's name would look complete to a reader.
+            raise RuntimeError(f"{self._path.name}: no rows were appended to the table")
 
 
 def write_failure(output_dir: Path, record: dict[str, Any]) -> None:

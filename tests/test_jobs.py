@@ -278,3 +278,39 @@ def test_grid_table_written_in_bands_is_the_reachable_grid_in_row_order(tmp_path
     np.testing.assert_array_equal(table["q1"], grid.q[..., 0][reachable])
     np.testing.assert_array_equal(table["q2"], grid.q[..., 1][reachable])
     np.testing.assert_array_equal(table["isotropy"], grid.values[reachable])
+
+
+def test_a_failed_job_reports_its_own_error_and_leaves_no_result_files(tmp_path, monkeypatch):
+    """The recording fails while a band of the grid table fails on the writer thread: the
+    job's error is the one raised; no table, recording or summary is left, not even the
+    summary of an earlier run with another config."""
+    import runner.jobs as jobs
+
+    out = tmp_path / "job"
+    run_job(compose_config("grid.resolution=11"), JobContext(out))
+    assert (out / "summary.parquet").exists()
+
+    def broken_band(*args):
+        raise ZeroDivisionError("a band")
+
+    def broken_heatmap(*args, **kwargs):
+        raise ValueError("the job's own error")
+
+    monkeypatch.setattr(jobs, "_grid_rows_table", broken_band)
+    monkeypatch.setattr(jobs.recording, "log_heatmap", broken_heatmap)
+    with pytest.raises(ValueError, match="the job's own error"):
+        run_job(compose_config("grid.resolution=13"), JobContext(out))
+    left = {p.name for p in out.iterdir()}
+    assert not left & {"summary.parquet", "grid.parquet", "run.rrd"}, left
+    assert not [name for name in left if name.endswith(".tmp")], left
+
+
+def test_metric_sigma_min_keeps_its_column_beside_the_controllers(tmp_path):
+    _, out = run(
+        tmp_path, "task=tracking", "arm=rrr", "controller=augmented", "metric=sigma_min",
+        "sim.duration=0.2", "sim.rollouts=2",
+    )  # fmt: skip
+    table = pd.read_parquet(out / "timeseries.parquet")
+    assert {"metric_sigma_min", "sigma_min"} <= set(table.columns)
+    # The augmented controller's is σ_min of [J; C], the metric's that of J: not the same.
+    assert not np.allclose(table["metric_sigma_min"], table["sigma_min"])

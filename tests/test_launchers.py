@@ -129,3 +129,24 @@ def test_caching_config_loader_composes_what_hydras_loader_composes():
             # Each job gets its own copy: changing one leaves the cached composition alone.
             got.seed = -1
         assert len(caching._composed) < len(SWEEP_JOBS)
+        # An extra search path: part of the key, and applied as a value as Hydra does.
+        extra = f"hydra.searchpath=[file://{ROOT / 'conf' / 'arm'}]"
+        for overrides in ([extra, "seed=5"], [extra, "arm=rp"], [extra, "seed=6"]):
+            expected = hydras.load_sweep_config(master, overrides)
+            got = caching.load_sweep_config(master, overrides)
+            assert OmegaConf.to_yaml(got) == OmegaConf.to_yaml(expected), overrides
+
+
+def test_manip_sweep_reports_jobs_that_left_no_result(tmp_path, capsys):
+    """Every job killed (or still running on a cluster): each is a "missing" row named by the
+    overrides Hydra saved, and manip-sweep says so instead of failing."""
+    from runner.sweep import main
+
+    for job, seed in [("0", 1), ("1", 2)]:
+        (tmp_path / job / ".hydra").mkdir(parents=True)
+        (tmp_path / job / ".hydra" / "overrides.yaml").write_text(f"- seed={seed}\n")
+    main([str(tmp_path)])
+    assert "2 jobs, 2 failed or missing" in capsys.readouterr().out
+    table = pd.read_parquet(tmp_path / "summary.parquet")
+    assert table["status"].tolist() == ["missing", "missing"]
+    assert table["overrides"].tolist() == ["seed=1", "seed=2"]

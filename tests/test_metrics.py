@@ -257,3 +257,10 @@ def test_metric_function_returns_registered_metrics_and_rejects_unknown_names():
     assert metric_function("yoshikawa") is yoshikawa_manipulability
     with pytest.raises(ManipError, match="isotropy"):
         metric_function("dexterity")
+
+
+def test_every_metric_of_one_jacobian_is_a_scalar():
+    jacobian = np.array([[1.0, 0.5], [0.0, 2.0]])
+    for name in ["isotropy", "yoshikawa", "condition", "sigma_min"]:
+        value = metric_function(name)(jacobian)
+        assert np.ndim(value) == 0 and isinstance(value, float), name

@@ -138,13 +138,17 @@ class CachingConfigLoader(ConfigLoaderImpl):
             self.validate_sweep_overrides_legal(
                 overrides=parsed_overrides, run_mode=run_mode, from_shell=from_shell
             )
-        # What the defaults tree depends on: as hydra.defaults_list.Overrides splits them,
-        # plus the search path (hydra.searchpath=... changes where configs come from).
-        def shapes_the_tree(override: Override) -> bool:
-            if override.key_or_group.startswith("hydra.searchpath"):
-                return True
+        # Group overrides, as hydra.defaults_list.Overrides tells them from value overrides;
+        # the defaults tree depends on them and on the search path (hydra.searchpath=...
+        # changes where configs come from, and is also applied as a value).
+        def is_group_override(override: Override) -> bool:
             return caching_repo.group_exists(override.key_or_group) and not isinstance(
                 override.value(), dict
+            )
+
+        def shapes_the_tree(override: Override) -> bool:
+            return is_group_override(override) or override.key_or_group.startswith(
+                "hydra.searchpath"
             )
 
         key = (
@@ -167,7 +171,7 @@ class CachingConfigLoader(ConfigLoaderImpl):
         composed, known_choices = self._composed[key]
         cfg = copy.deepcopy(composed)
         config_overrides = [
-            o for o in parsed_overrides if not o.is_sweep_override() and not shapes_the_tree(o)
+            o for o in parsed_overrides if not o.is_sweep_override() and not is_group_override(o)
         ]
 
         OmegaConf.set_struct(cfg, True)
@@ -257,6 +261,16 @@ class FastSweeper(BasicSweeper):
             self._warm_up.start()
 
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
+        try:
+            self._validate(batch)
+        finally:
+            if getattr(self, "_warm_up", None) is not None:
+                # The launch comes next (or the sweep ends): the workers must be done with the
+                # warm-up, one Parallel at a time on loky's executor.
+                self._warm_up.join()
+                self._warm_up = None
+
+    def _validate(self, batch: Sequence[Sequence[str]]) -> None:
         if not batch:
             return
         # Tell the jobs how many there are ("job 3 of 40"): the environment reaches them
@@ -276,11 +290,6 @@ class FastSweeper(BasicSweeper):
                     continue
                 checked.add(text)
                 self._check_override(loader, parser, typed, text, group_options)
-        if getattr(self, "_warm_up", None) is not None:
-            # The launch comes next: the workers must be free of the warm-up (one Parallel
-            # at a time on loky's executor).
-            self._warm_up.join()
-            self._warm_up = None
 
     @staticmethod
     def _check_override(loader, parser, typed, text: str, group_options: dict) -> None:
