@@ -297,8 +297,8 @@ class Arm:
         """:meth:`inverse_kinematics` and the Jacobian at the solution, ``(..., 2, n)``.
 
         Equal to ``jacobian(q)`` but cheaper: the IK already has every link's direction
-        cosines algebraically, so no sine or cosine is evaluated again (what dominates a
-        workspace grid).
+        cosines algebraically, so no sine or cosine is evaluated again (the workspace grid of
+        the RP and PR arms; the RR arm's needs only the elbow, see manip.workspace).
         """
         q, reachable, (cos, sin, segment_lengths) = self._closed_form_ik(x, elbow, tolerance)
         return q, reachable, self._jacobian_from_segments(cos, sin, segment_lengths)
@@ -441,7 +441,6 @@ class Arm:
         q = np.where(self.is_revolute, wrap_angle(q), q)
         error = np.linalg.norm(x - self.forward_kinematics(q), axis=-1)
         return q, (error <= tolerance * scale) & self.within_limits(q)
-
 
 
 # The RR arm's closed-form IK in two halves, on 1-D (or broadcastable) arrays, shared by

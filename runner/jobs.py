@@ -456,9 +456,7 @@ def _tracking(cfg: DictConfig, job: Job, rec, outputs: JobOutputs) -> pd.DataFra
             "error_y": e_long[:, 1],
             # metric=sigma_min is the position Jacobian's; "sigma_min" is the controller's
             # (of [J; C] for the augmented one), so the metric gets its own column name.
-            (job.metric if job.metric != "sigma_min" else "metric_sigma_min"): long(
-                metric_values
-            ),
+            (job.metric if job.metric != "sigma_min" else "metric_sigma_min"): long(metric_values),
             "sigma_min": long(result.sigma_min),
             "singular": long(result.singular),
             "near_singular": long(result.near_singular),

@@ -60,6 +60,7 @@ def failure_row(record: dict[str, Any]) -> dict[str, Any]:
 def collect(sweep_dir: Path) -> pd.DataFrame:
     """Every job's summary rows (failed jobs as one failed row each), in job order."""
     import pandas as pd  # here: Hydra loads this module for every run, sweep or not
+
     frames = []
     for job_dir in job_directories(sweep_dir):
         summary = job_dir / SUMMARY

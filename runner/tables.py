@@ -133,9 +133,7 @@ class TableAppender:
         try:
             arrow = _arrow_table(columns())
             if self._writer is None:
-                self._writer = pq.ParquetWriter(
-                    self._path, arrow.schema, **_encoding(arrow.schema)
-                )
+                self._writer = pq.ParquetWriter(self._path, arrow.schema, **_encoding(arrow.schema))
             self._writer.write_table(arrow)
         except BaseException:
             self._failed = True

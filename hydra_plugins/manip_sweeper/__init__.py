@@ -138,6 +138,7 @@ class CachingConfigLoader(ConfigLoaderImpl):
             self.validate_sweep_overrides_legal(
                 overrides=parsed_overrides, run_mode=run_mode, from_shell=from_shell
             )
+
         # Group overrides, as hydra.defaults_list.Overrides tells them from value overrides;
         # the defaults tree depends on them and on the search path (hydra.searchpath=...
         # changes where configs come from, and is also applied as a value).
