@@ -339,6 +339,19 @@ def bin_to_task_grid(
     return grid.reshape(y_axis.size, x_axis.size)
 
 
+def _extremum_indices(flat_values: np.ndarray) -> tuple[int, int]:
+    """Flat indices of the smallest and largest value, NaN (unreachable) ignored."""
+    missing = np.isnan(flat_values)
+    if missing.all():
+        raise ManipError("workspace: no reachable point on the grid; raise grid.resolution")
+    if missing.any():
+        candidates = np.flatnonzero(~missing)
+        values = flat_values[candidates]
+        return int(candidates[np.argmin(values)]), int(candidates[np.argmax(values)])
+    # Values already gathered to the reachable points: no index needed.
+    return int(np.argmin(flat_values)), int(np.argmax(flat_values))
+
+
 def metric_extrema(
     values: np.ndarray, points: np.ndarray, q: np.ndarray
 ) -> tuple[Extremum, Extremum]:
@@ -350,15 +363,7 @@ def metric_extrema(
     flat_values = values.reshape(-1)
     flat_points = points.reshape(-1, 2)
     flat_q = q.reshape(-1, q.shape[-1])
-    missing = np.isnan(flat_values)
-    if missing.all():
-        raise ManipError("workspace: no reachable point on the grid; raise grid.resolution")
-    if missing.any():
-        candidates = np.flatnonzero(~missing)
-        low = candidates[np.argmin(flat_values[candidates])]
-        high = candidates[np.argmax(flat_values[candidates])]
-    else:  # values already gathered to the reachable points: no index needed
-        low, high = int(np.argmin(flat_values)), int(np.argmax(flat_values))
+    low, high = _extremum_indices(flat_values)
     return (
         Extremum(float(flat_values[low]), flat_points[low].copy(), flat_q[low].copy()),
         Extremum(float(flat_values[high]), flat_points[high].copy(), flat_q[high].copy()),
@@ -366,15 +371,10 @@ def metric_extrema(
 
 
 def task_grid_extrema(grid: TaskGrid) -> tuple[Extremum, Extremum]:
-    """:func:`metric_extrema` of a task grid's reachable points, without building its points.
-
-    The two extrema's task coordinates come from the axes; ``inf`` counts as the largest.
+    """:func:`metric_extrema` of a task grid (NaN exactly where unreachable), without
+    building its points: the two extrema's task coordinates come from the axes.
     """
     flat_values = grid.values.reshape(-1)
-    candidates = np.flatnonzero(grid.reachable.reshape(-1))
-    if candidates.size == 0:
-        raise ManipError("workspace: no reachable point on the grid; raise grid.resolution")
-    values = flat_values[candidates]
     flat_q = grid.q.reshape(-1, grid.q.shape[-1])
     nx = grid.x_axis.size
 
@@ -382,4 +382,5 @@ def task_grid_extrema(grid: TaskGrid) -> tuple[Extremum, Extremum]:
         x = np.array([grid.x_axis[index % nx], grid.y_axis[index // nx]])
         return Extremum(float(flat_values[index]), x, flat_q[index].copy())
 
-    return at(int(candidates[np.argmin(values)])), at(int(candidates[np.argmax(values)]))
+    low, high = _extremum_indices(flat_values)
+    return at(low), at(high)
