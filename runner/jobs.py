@@ -217,16 +217,23 @@ class _GridBands:
             self.start = rows.stop
 
 
+def _grid_table(
+    x: np.ndarray, y: np.ndarray, q: list[np.ndarray], values: np.ndarray, metric: str
+) -> dict[str, np.ndarray]:
+    """grid.parquet's columns: ``x, y, q1 … qn`` and the metric, one row a sample."""
+    return {"x": x, "y": y, **{f"q{i + 1}": column for i, column in enumerate(q)}, metric: values}
+
+
 def _grid_rows_table(grid: TaskGrid, rows: slice, metric: str) -> dict[str, np.ndarray]:
     """The reachable nodes of ``rows`` of the grid, one boolean gather per column."""
     reachable = grid.reachable[rows]
-    columns = {
-        "x": np.broadcast_to(grid.x_axis[None, :], reachable.shape)[reachable],
-        "y": np.broadcast_to(grid.y_axis[rows, None], reachable.shape)[reachable],
-    }
-    columns.update({f"q{i + 1}": grid.q[rows, :, i][reachable] for i in range(grid.q.shape[-1])})
-    columns[metric] = grid.values[rows][reachable]
-    return columns
+    return _grid_table(
+        np.broadcast_to(grid.x_axis[None, :], reachable.shape)[reachable],
+        np.broadcast_to(grid.y_axis[rows, None], reachable.shape)[reachable],
+        [grid.q[rows, :, i][reachable] for i in range(grid.q.shape[-1])],
+        grid.values[rows][reachable],
+        metric,
+    )
 
 
 def _ellipse_configurations(cfg: DictConfig, arm: Arm, metric: str) -> np.ndarray:
@@ -264,9 +271,7 @@ def _workspace(cfg: DictConfig, job: Job, rec, outputs: JobOutputs) -> pd.DataFr
         x_axis, y_axis = square_axes(arm, resolution)
         heat_map = bin_to_task_grid(points, values, x_axis, y_axis, reduce="max")
         samples = "joint_grid"
-        table = {"x": points[:, 0], "y": points[:, 1]}
-        table.update({f"q{i + 1}": q[:, i] for i in range(arm.dof)})
-        table[metric] = values
+        table = _grid_table(points[:, 0], points[:, 1], list(q.T), values, metric)
         outputs.write_table(lambda: table)
         low, high = metric_extrema(values, points, q)
     ellipse_q = _ellipse_configurations(cfg, arm, metric)
