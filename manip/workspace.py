@@ -22,6 +22,7 @@ from manip.arm import Arm, Elbow, rr_elbow, rr_shoulder, wrap_angle
 from manip.errors import ManipError
 from manip.linalg import gram_max
 from manip.metrics import metric_function, metric_of_invariants, snapped_determinant
+from manip.selfmotion import SelfMotionBudget, best_over_self_motion, check_chain
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,23 @@ class Extremum:
     value: float
     x: np.ndarray  # (2,) task coordinates
     q: np.ndarray  # (n,) joint coordinates
+
+
+@dataclass(frozen=True)
+class SearchReport:
+    """How :func:`self_motion_task_grid` found its map.
+
+    Attributes:
+        budget: the search's budget.
+        sampled: ``(ny, nx)`` the best value among the samples alone, before the ascent (NaN
+            where unreachable).
+        converged: ``(ny, nx)`` where the ascent of the best start converged within the
+            budget's steps (its step fell below ``1e-7`` rad).
+    """
+
+    budget: SelfMotionBudget
+    sampled: np.ndarray
+    converged: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -44,6 +62,7 @@ class TaskGrid:
         q: ``(ny, nx, n)`` IK solutions (NaN where unreachable).
         values: ``(ny, nx)`` metric (NaN where unreachable).
         metric: the metric's name.
+        search: for the best over a self-motion, how it was found (else None).
     """
 
     x_axis: np.ndarray
@@ -52,6 +71,7 @@ class TaskGrid:
     q: np.ndarray
     values: np.ndarray
     metric: str
+    search: SearchReport | None = None
 
     @cached_property
     def points(self) -> np.ndarray:
@@ -231,19 +251,126 @@ def self_motion_task_grid(
     arm: Arm,
     metric: str,
     resolution: int,
-    samples: int = 48,
+    budget: SelfMotionBudget | None = None,
     reduce: Literal["max", "min"] = "max",
     progress: Callable[[int, int], None] | None = None,
 ) -> TaskGrid:
     """The best (``reduce="max"``) or worst value over the self-motion at every task point.
+
+    For a redundant chain of revolute joints every reachable point is reached by an
+    ``(n − 2)``-dimensional family of configurations. :func:`manip.selfmotion.best_over_self_motion`
+    searches it at each point — Halton samples of the distal joints, each with the closed-form
+    IK of the RR arm it leaves, then gradient ascent from the best few (``budget``; None: the
+    default) — at a cost linear in the points, samples and steps. ``q`` holds the
+    configuration found, ``values`` the metric there (of :meth:`Arm.jacobian` at ``q``),
+    ``search`` what the samples alone gave and where the ascent converged.
+
+    Turning the whole arm by ``q₁`` turns every Jacobian, ``J(q₁ + δ, q₂, …) = R(δ) J(q)``, and
+    leaves the metrics unchanged (see :func:`_rr_block`). So where the limits allow any such
+    turn (a full-turn ``q₁`` in relative angles, no restricting limit in absolute ones) the
+    best value is a function of the radius: the search runs once per distinct radius of the
+    grid's nodes (about an eighth of them, by the grid's own symmetry) and each node gets its
+    radius's configuration turned to its bearing.
+    """
+    check_chain(arm)
+    metric_function(metric)  # an unknown name fails here, before any work
+    budget = SelfMotionBudget() if budget is None else budget
+    x_axis, y_axis = square_axes(arm, resolution)
+    nx, ny = x_axis.size, y_axis.size
+    lengths = np.asarray(arm.lengths)
+    total = float(lengths.sum())
+    inner = max(0.0, 2.0 * float(lengths.max()) - total)  # any limits only shrink the annulus
+    r_sq = x_axis[None, :] ** 2 + y_axis[:, None] ** 2  # (ny, nx)
+    slack = 1e-9 * total
+    candidates = np.flatnonzero(
+        (r_sq <= (total + slack) ** 2) & (r_sq >= max(inner - slack, 0.0) ** 2)
+    )
+    rows, columns = np.divmod(candidates, nx)
+    px, py = x_axis[columns], y_axis[rows]
+    rotational = (
+        not arm._restricting[0]
+        if arm.angle_convention == "relative"
+        else not arm._restricting.any()
+    )
+    if rotational:
+        # The node's offset from the centre in half-steps: (2i − (n − 1)) is an integer, so
+        # nodes at one radius share one key exactly. Keys are sorted: the next radius out
+        # and in are each radius's neighbours.
+        key = (2 * columns - (nx - 1)) ** 2 + (2 * rows - (ny - 1)) ** 2
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        targets = np.stack([np.hypot(px[first], py[first]), np.zeros(first.size)], axis=-1)
+        order = np.arange(first.size)
+        neighbours = np.stack([order - 1, np.where(order + 1 < first.size, order + 1, -1)], -1)
+    else:
+        targets = np.stack([px, py], axis=-1)
+        neighbours = _grid_neighbours(candidates, nx, ny)
+    found = best_over_self_motion(arm, metric, targets, budget, reduce, progress, neighbours)
+    q_found, sampled, converged = found.q, found.sampled, found.converged
+    if rotational:
+        q_relative = arm.to_relative(q_found)[inverse]
+        q_relative[:, 0] += np.arctan2(py, px)
+        q_found = wrap_angle(arm.from_relative(q_relative))
+        sampled, converged = sampled[inverse], converged[inverse]
+    q = np.full((ny * nx, arm.dof), np.nan)
+    values = np.full(ny * nx, np.nan)
+    q[candidates] = q_found
+    metric_of = metric_function(metric)
+    for start in range(0, candidates.size, BLOCK_POINTS):  # the metric of the found q
+        block = candidates[start : start + BLOCK_POINTS]
+        values[block] = metric_of(arm.jacobian(q[block]))
+    reachable = ~np.isnan(q[:, 0])
+    values[~reachable] = np.nan
+    sampled_map = np.full(ny * nx, np.nan)
+    sampled_map[candidates] = sampled
+    converged_map = np.zeros(ny * nx, dtype=bool)
+    converged_map[candidates] = converged
+    shape = (ny, nx)
+    return TaskGrid(
+        x_axis,
+        y_axis,
+        reachable.reshape(shape),
+        q.reshape(*shape, arm.dof),
+        values.reshape(shape),
+        metric,
+        SearchReport(budget, sampled_map.reshape(shape), converged_map.reshape(shape)),
+    )
+
+
+def _grid_neighbours(cells: np.ndarray, nx: int, ny: int) -> np.ndarray:
+    """``(K, 4)``: for each of the flat node indices ``cells``, the position in ``cells`` of
+    its left, right, lower and upper grid neighbour (−1 where that is not among them)."""
+    position = np.full(nx * ny, -1)
+    position[cells] = np.arange(cells.size)
+    rows, columns = np.divmod(cells, nx)
+    neighbours = np.full((cells.size, 4), -1)
+    for k, (dr, dc) in enumerate([(0, -1), (0, 1), (-1, 0), (1, 0)]):
+        r, c = rows + dr, columns + dc
+        inside = (r >= 0) & (r < ny) & (c >= 0) & (c < nx)
+        neighbours[inside, k] = position[r[inside] * nx + c[inside]]
+    return neighbours
+
+
+def exhaustive_self_motion_task_grid(
+    arm: Arm,
+    metric: str,
+    resolution: int,
+    samples: int = 48,
+    reduce: Literal["max", "min"] = "max",
+    progress: Callable[[int, int], None] | None = None,
+) -> TaskGrid:
+    """The reference for :func:`self_motion_task_grid`: the distal joints on a full grid.
 
     For a redundant chain of revolute joints every reachable point is reached by a family of
     configurations. With the distal joints ``q₃ … qₙ`` fixed, links 2 … n form one rigid link
     ``v = a₂ + Σᵢ₌₃ aᵢ e^{j(q₃+…+qᵢ)}`` of length ``|v|`` at angle ``β = arg v`` to link 2, so
     the arm is an RR arm ``(a₁, |v|)`` with closed-form IK (``q₂ = q₂' − β``). Sampling the
     distal joints (``samples`` per joint, both elbow branches) therefore covers the
-    self-motion at every grid point with exact IK — a smooth map, unlike binning joint-space
-    samples into cells. ``q`` holds the configuration that attains the value.
+    self-motion at every grid point with exact IK. ``q`` holds the configuration that attains
+    the value.
+
+    The cost is ``2 samples^(n − 2)`` passes over the grid: exponential in the joints (RRRR at
+    48 samples per joint takes a minute and a half at 201²). Kept as the reference the tests
+    and ``benchmarks/nlink_workspace.py`` compare the search with, where it is computable.
     """
     if arm.dof < 3 or arm.joints != "R" * arm.dof:
         raise ManipError(

@@ -7,10 +7,13 @@ from manip.arm import Arm, rp_arm, rr_arm, rrr_arm, wrap_angle
 from manip.ellipses import ellipse_orientation, manipulability_ellipses
 from manip.errors import ManipError
 from manip.metrics import metric_function, yoshikawa_manipulability
+from manip.selfmotion import SelfMotionBudget
 from manip.workspace import (
     bin_to_task_grid,
+    exhaustive_self_motion_task_grid,
     joint_space_grid,
     metric_extrema,
+    self_motion_task_grid,
     square_axes,
     task_space_grid,
 )
@@ -401,16 +404,14 @@ def test_ellipse_at_singular_configuration_degenerates_to_a_finite_segment():
 
 
 def test_self_motion_grid_is_exact_ik_and_bounds_every_configuration_reaching_a_node():
-    from manip.workspace import self_motion_task_grid
-
     arm = rrr_arm()
-    grid = self_motion_task_grid(arm, "yoshikawa", 21, samples=36)
+    grid = self_motion_task_grid(arm, "yoshikawa", 21, SelfMotionBudget(36, 2, 50))
     reached = grid.reachable
     np.testing.assert_allclose(
         arm.forward_kinematics(grid.q[reached]), grid.points[reached], atol=1e-12
     )
     # Any configuration that reaches a node does no better than the map's best there (up to
-    # the sampling of q3): take the numeric IK from random seeds at a few nodes.
+    # the search's convergence): take the numeric IK from random seeds at a few nodes.
     rng = np.random.default_rng(5)
     nodes = np.argwhere(reached)[rng.choice(reached.sum(), 20, replace=False)]
     checked = 0
@@ -420,7 +421,7 @@ def test_self_motion_grid_is_exact_ik_and_bounds_every_configuration_reaching_a_
         q, ok = arm.inverse_kinematics_numeric(np.broadcast_to(target, (64, 2)), seeds)
         if ok.any():  # on the reach circle damped Newton may not converge
             values = yoshikawa_manipulability(arm.jacobian(q[ok]))
-            assert values.max() <= grid.values[row, column] + 0.02
+            assert values.max() <= grid.values[row, column] + 1e-9
             checked += 1
     assert checked >= 15
     # The unreachable part of the square is NaN, the disc of radius 3 is covered.
@@ -431,16 +432,120 @@ def test_self_motion_grid_is_exact_ik_and_bounds_every_configuration_reaching_a_
 @pytest.mark.parametrize("metric", ["isotropy", "condition"])
 @pytest.mark.parametrize("arm_of", [rr_arm, rp_arm, rrr_arm])
 def test_task_grid_extrema_equal_metric_extrema(metric, arm_of):
-    from manip.workspace import self_motion_task_grid, task_grid_extrema
+    from manip.workspace import task_grid_extrema
 
     arm = arm_of()
     if arm.dof == 2:
         grid = task_space_grid(arm, metric, 41)
     else:
-        grid = self_motion_task_grid(arm, metric, 21, samples=6)
+        grid = self_motion_task_grid(arm, metric, 21, SelfMotionBudget(6, 2, 10))
     for fast, reference in zip(
         task_grid_extrema(grid), metric_extrema(grid.values, grid.points, grid.q), strict=True
     ):
         assert fast.value == reference.value
         np.testing.assert_array_equal(fast.x, reference.x)
         np.testing.assert_array_equal(fast.q, reference.q)
+
+
+# ---------------------------------------------------------------------------------- n-link maps
+#: How far below the exhaustive map's value the search's may be at a node: 1e-5 of
+#: max(1, |value|). Measured (resolution 25, the default budget): at most 1e-6 (σ_min of RRR,
+#: whose maximum sits on the kink of λ_min at an isotropic configuration), 1e-15 elsewhere.
+TOLERANCE = 1e-5
+
+
+def goodness(values, metric):
+    """What the map maximises, on a scale where the tolerance means something: the value, or
+    for the condition number (``reduce="max"`` as before: the largest over the self-motion)
+    the isotropy index ``1 / κ``, negated."""
+    return -1.0 / values if metric == "condition" else values
+
+
+@pytest.mark.parametrize("metric", ["isotropy", "yoshikawa", "condition", "sigma_min"])
+@pytest.mark.parametrize(
+    "arm, per_joint",
+    [
+        (rrr_arm(), 48),
+        (rrr_arm(angle_convention="absolute"), 48),
+        (Arm("RRRR", (1.0, 1.0, 1.0, 1.0)), 32),
+        (Arm("RRRR", (1.0, 0.5, 1.5, 0.7)), 32),
+    ],
+    ids=["RRR", "RRR-absolute", "RRRR", "RRRR-unequal"],
+)
+def test_the_search_is_at_least_as_good_as_the_exhaustive_grid_at_every_node(
+    arm, per_joint, metric
+):
+    """The default search against the full grid of distal samples (48 per joint for RRR,
+    32² = 1024 for RRRR, both branches): every node the grid reaches is reached, with a value
+    at least the grid's less TOLERANCE; the configurations reach their nodes and have the
+    values stated."""
+    exhaustive = exhaustive_self_motion_task_grid(arm, metric, 25, per_joint)
+    grid = self_motion_task_grid(arm, metric, 25)
+    assert np.all(grid.reachable[exhaustive.reachable])
+    reached = exhaustive.reachable
+    new, old = goodness(grid.values[reached], metric), goodness(exhaustive.values[reached], metric)
+    scale = np.maximum(1.0, np.abs(old))
+    assert np.all(new >= old - TOLERANCE * scale), np.max((old - new) / scale)
+    # Better somewhere: the grid's samples miss the best configurations between them.
+    assert np.mean(new - old) > 1e-4
+    assert grid.reachable[grid.y_axis.size // 2, grid.x_axis.size // 2] == (
+        arm.radial_range[0] == 0.0
+    )  # the base itself, where it is reachable
+    q = grid.q[grid.reachable]
+    np.testing.assert_allclose(arm.forward_kinematics(q), grid.points[grid.reachable], atol=1e-9)
+    np.testing.assert_array_equal(
+        grid.values[grid.reachable], metric_function(metric)(arm.jacobian(q))
+    )
+    assert np.isnan(grid.values[~grid.reachable]).all() and np.isnan(grid.q[~grid.reachable]).all()
+    # Never worse than its own samples.
+    search = grid.search
+    assert np.all(
+        goodness(grid.values, metric)[reached] >= goodness(search.sampled, metric)[reached] - 1e-12
+    )
+
+
+@pytest.mark.parametrize(
+    "limits",
+    [((-1.0, 2.0), (-PI, PI), (-PI, PI)), ((-PI, PI), (-PI, PI), (-1.5, 1.0))],
+    ids=["q1", "q3"],
+)
+def test_the_search_with_joint_limits_is_as_good_as_the_exhaustive_grid(limits):
+    """A limit on q₁ breaks the rotational symmetry (a search at every node), one on q₃
+    bounds the distal samples; the configurations keep the limits."""
+    arm = Arm("RRR", (1.0, 0.8, 0.6), limits=limits)
+    for metric in ["isotropy", "yoshikawa"]:
+        exhaustive = exhaustive_self_motion_task_grid(arm, metric, 25, 48)
+        grid = self_motion_task_grid(arm, metric, 25)
+        reached = exhaustive.reachable
+        assert np.all(grid.reachable[reached])
+        assert np.all(grid.values[reached] >= exhaustive.values[reached] - TOLERANCE)
+        assert arm.within_limits(grid.q[grid.reachable]).all()
+        np.testing.assert_allclose(
+            arm.forward_kinematics(grid.q[grid.reachable]), grid.points[grid.reachable], atol=1e-9
+        )
+
+
+def test_the_map_of_an_arm_turned_as_a_whole_depends_on_the_radius_only():
+    """Without a limit on q₁ the search runs once per radius: nodes at one radius share the
+    value, and each has its own configuration, turned to its bearing."""
+    arm = Arm("RRRRR", (1.0, 0.9, 0.8, 0.7, 0.6))
+    grid = self_motion_task_grid(arm, "isotropy", 21, SelfMotionBudget(64, 2, 20))
+    values = grid.values
+    np.testing.assert_allclose(values, values[::-1, :], atol=1e-12)  # mirror in x
+    np.testing.assert_allclose(values, values.T, atol=1e-12)  # the diagonal
+    np.testing.assert_allclose(
+        arm.forward_kinematics(grid.q[grid.reachable]), grid.points[grid.reachable], atol=1e-9
+    )
+
+
+def test_a_24_link_arm_maps_without_an_exponential_grid():
+    """The full grid of distal samples would be 48²² of them (a broadcast error before); the
+    search is the budget's, and the arm is isotropic up to a third of its reach."""
+    arm = Arm("R" * 24, (1.0,) * 24)
+    grid = self_motion_task_grid(arm, "isotropy", 9, SelfMotionBudget(256, 2, 40))
+    radius = np.hypot(grid.points[..., 0], grid.points[..., 1])
+    np.testing.assert_array_equal(grid.reachable, radius <= 24 + 1e-9)  # 49 nodes, rim included
+    q = grid.q[grid.reachable]
+    np.testing.assert_allclose(arm.forward_kinematics(q), grid.points[grid.reachable], atol=1e-9)
+    assert np.nanmax(grid.values) == pytest.approx(1.0, abs=1e-9)
+    assert np.all(grid.values[radius < 9] == pytest.approx(1.0, abs=1e-9))  # isotropic there

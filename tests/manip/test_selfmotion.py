@@ -1,0 +1,256 @@
+"""Tests of manip.selfmotion: the Halton samples, the distal chart and its gradient, the search.
+
+The chart's metric and gradient are checked against an independent route: the configuration
+the chart gives, then :meth:`Arm.jacobian` at it and numpy's SVD, and central finite
+differences of that.
+"""
+
+import numpy as np
+import pytest
+
+from manip.arm import Arm
+from manip.errors import ManipError
+from manip.selfmotion import (
+    SelfMotionBudget,
+    _configuration,
+    _project_length,
+    best_over_self_motion,
+    chart_gradient,
+    chart_values,
+    distal_samples,
+    halton,
+)
+
+PI = np.pi
+METRICS = ["isotropy", "yoshikawa", "condition", "sigma_min"]
+
+
+# ---------------------------------------------------------------------------------- samples
+def test_halton_is_the_radical_inverse_in_bases_2_3_5():
+    points = halton(8, 3)
+    np.testing.assert_allclose(points[:, 0], [0, 1 / 2, 1 / 4, 3 / 4, 1 / 8, 5 / 8, 3 / 8, 7 / 8])
+    np.testing.assert_allclose(points[:5, 1], [0, 1 / 3, 2 / 3, 1 / 9, 4 / 9])
+    np.testing.assert_allclose(points[:6, 2], [0, 1 / 5, 2 / 5, 3 / 5, 4 / 5, 1 / 25])
+    np.testing.assert_allclose(halton(3, 3, start=5), points[5:8])
+    many = halton(4096, 22)  # 22 dimensions (a 24-link arm): primes up to 79
+    assert many.min() >= 0.0 and many.max() < 1.0
+    # Low discrepancy: every eighth of each axis holds its share of the points, within 3 %
+    # (a random sample: about 4 % one standard deviation).
+    counts = np.stack([np.bincount((many[:, m] * 8).astype(int), minlength=8) for m in range(22)])
+    assert np.all(np.abs(counts - 512) <= 0.03 * 512)
+
+
+def test_distal_samples_fill_the_distal_limits_and_avoid_symmetric_angles():
+    arm = Arm("RRRR", (1.0, 1.0, 1.0, 1.0), limits=((-PI, PI), (-PI, PI), (-PI, PI), (0.2, 2.5)))
+    samples = distal_samples(arm, 1000)
+    assert samples.shape == (1000, 2)
+    assert samples[:, 0].min() > -PI and samples[:, 0].max() <= PI
+    assert samples[:, 0].max() - samples[:, 0].min() > 2 * PI - 0.05  # the full turn
+    assert samples[:, 1].min() >= 0.2 and samples[:, 1].max() <= 2.5
+    assert samples[:, 1].max() - samples[:, 1].min() > 2.2
+    # The turn of eq. 7: no sample on an exact fraction of a turn (π, ±2π/3, π/2, ...).
+    for fraction in (1 / 2, 1 / 3, 2 / 3, 1 / 4, 3 / 4):
+        angle = np.mod(samples[:, 0], 2 * PI) / (2 * PI)
+        assert np.min(np.abs(angle - fraction)) > 1e-9
+
+
+# ---------------------------------------------------------------------------------- the chart
+def chain(n, convention="relative", seed=0):
+    lengths = tuple(np.random.default_rng(seed).uniform(0.5, 1.5, n))
+    return Arm("R" * n, lengths, angle_convention=convention)
+
+
+def chart_points(arm, count, seed=1):
+    """Chart points ``(d, s)`` and the task points they reach: random configurations'
+    distal joints, branches and FK (in the arm's own coordinates)."""
+    rng = np.random.default_rng(seed)
+    q_relative = rng.uniform(-PI, PI, (count, arm.dof))
+    d = q_relative[:, 2:]
+    # The branch of q₂: the RR arm (a₁, ℓ) with ℓ's angle β; the branch is the sign of γ = q₂ + β.
+    v = np.zeros(count, dtype=complex)
+    angle = np.zeros(count)
+    for i in range(1, arm.dof):
+        if i >= 2:
+            angle = angle + q_relative[:, i]
+        v = v + arm.lengths[i] * np.exp(1j * angle)
+    gamma = np.angle(np.exp(1j * (q_relative[:, 1] + np.angle(v))))
+    branch = np.where(gamma >= 0, 1.0, -1.0)
+    points = arm.forward_kinematics(arm.from_relative(q_relative))
+    return d, branch, points, q_relative
+
+
+def svd_objective(arm, metric, d, branch, points, reduce="max"):
+    """The ascent objective from the chart's configuration by Arm.jacobian and the SVD."""
+    q, _ = _configuration(arm, d, branch, points)
+    jacobian = arm.jacobian(q)
+    sigma = np.linalg.svd(jacobian, compute_uv=False)
+    big, small = sigma[..., 0] ** 2, sigma[..., -1] ** 2  # eigenvalues of J Jᵀ
+    determinant, trace = big * small, big + small
+    gram = jacobian @ np.swapaxes(jacobian, -1, -2)
+    a, b, c = gram[..., 0, 0], gram[..., 0, 1], gram[..., 1, 1]
+    objective = {
+        "yoshikawa": determinant,
+        "isotropy": 4 * determinant / trace**2,
+        "condition": -4 * determinant / trace**2,
+        "sigma_min": trace / 2 - np.sqrt(((a - c) / 2) ** 2 + b**2 + (1e-5 * trace) ** 2),
+    }[metric]
+    return objective if reduce == "max" else -objective
+
+
+def svd_metric(jacobian, metric):
+    sigma = np.linalg.svd(jacobian, compute_uv=False)
+    big, small = sigma[..., 0], sigma[..., -1]
+    with np.errstate(divide="ignore"):
+        return {
+            "isotropy": small / big,
+            "yoshikawa": big * small,
+            "condition": big / small,
+            "sigma_min": small,
+        }[metric]
+
+
+@pytest.mark.parametrize("convention", ["relative", "absolute"])
+@pytest.mark.parametrize("n", [3, 4, 7])
+def test_the_chart_reaches_its_point_and_its_metric_is_the_jacobians(n, convention):
+    """Eq. 2 places every chart point exactly on its target (the configuration it came from,
+    up to the turn of q₁), and eq. 3's metric, without a Jacobian, is the SVD's of
+    Arm.jacobian there."""
+    arm = chain(n, convention)
+    d, branch, points, q_relative = chart_points(arm, 300)
+    q, reachable = _configuration(arm, d, branch, points)
+    assert reachable.all()
+    np.testing.assert_allclose(arm.forward_kinematics(q), points, atol=1e-12)
+    np.testing.assert_allclose(
+        np.angle(np.exp(1j * (arm.to_relative(q) - q_relative))), 0.0, atol=1e-9
+    )
+    for metric in METRICS:
+        values, reachable = chart_values(arm, metric, d, branch, points)
+        expected = svd_metric(arm.jacobian(q), metric)
+        np.testing.assert_allclose(values, expected, rtol=1e-9)
+
+
+@pytest.mark.parametrize("reduce", ["max", "min"])
+@pytest.mark.parametrize("convention", ["relative", "absolute"])
+@pytest.mark.parametrize("n", [3, 4, 7])
+@pytest.mark.parametrize("metric", METRICS)
+def test_the_chart_gradient_matches_central_differences(metric, n, convention, reduce):
+    """Eq. 4 against central differences of the objective by Arm.jacobian and the SVD, at
+    chart points away from the chart's edge (where ∂q₂/∂qₖ blows up)."""
+    arm = chain(n, convention, seed=n)
+    d, branch, points, _ = chart_points(arm, 200, seed=2 * n)
+    _, _, gradient = chart_gradient(arm, metric, d, branch, points, reduce)
+    step = 1e-6
+    numeric = np.empty_like(d)
+    for k in range(d.shape[1]):
+        offset = np.zeros(d.shape[1])
+        offset[k] = step
+        up = svd_objective(arm, metric, d + offset, branch, points, reduce)
+        down = svd_objective(arm, metric, d - offset, branch, points, reduce)
+        numeric[:, k] = (up - down) / (2 * step)
+    # Away from the chart's edge: the RR arm (a₁, ℓ) at least 2° from stretched or folded.
+    q, _ = _configuration(arm, d, branch, points)
+    elbow = np.abs(np.sin(arm.to_relative(q)[:, 1] + np.angle(_rigid(arm, d))))
+    regular = elbow > np.sin(np.radians(2.0))
+    assert regular.sum() > 150
+    scale = np.maximum(np.linalg.norm(numeric, axis=-1), 1e-3)[:, None]
+    error = np.abs(gradient - numeric) / scale
+    assert np.all(error[regular] < 1e-4), np.max(error[regular])
+    assert np.median(error[regular]) < 1e-6
+
+
+def _rigid(arm, d):
+    """The rigid distal link ``v`` (complex) of distal joints ``d`` in link 2's frame."""
+    angles = np.concatenate([np.zeros((len(d), 1)), np.cumsum(d, axis=-1)], axis=-1)
+    return np.sum(np.asarray(arm.lengths[1:]) * np.exp(1j * angles), axis=-1)
+
+
+@pytest.mark.parametrize("convention", ["relative", "absolute"])
+@pytest.mark.parametrize("metric", ["isotropy", "yoshikawa"])
+def test_at_the_base_the_gradient_is_the_one_along_the_reaching_lengths(metric, convention):
+    """At the base (r = 0) only ℓ(d) = a₁ reaches: the gradient is the derivative of the
+    objective along that level set, i.e. of f(project(d + h eₖ)) (eq. 6)."""
+    arm = Arm("RRRRR", (1.0, 0.9, 0.8, 0.7, 0.6), angle_convention=convention)
+    rng = np.random.default_rng(3)
+    d = _project_length(arm, rng.uniform(-PI, PI, (60, 3)), 1.0)
+    assert np.allclose(np.abs(_rigid(arm, d)), 1.0, atol=1e-12)
+    points = np.zeros((60, 2))
+    branch = np.ones(60)
+    _, reachable, gradient = chart_gradient(arm, metric, d, branch, points)
+    assert reachable.all()
+    q, _ = _configuration(arm, d, branch, points)
+    np.testing.assert_allclose(arm.forward_kinematics(q), 0.0, atol=1e-12)
+    step = 1e-6
+    numeric = np.empty_like(d)
+    for k in range(3):
+        offset = np.zeros(3)
+        offset[k] = step
+        up = svd_objective(arm, metric, _project_length(arm, d + offset, 1.0), branch, points)
+        down = svd_objective(arm, metric, _project_length(arm, d - offset, 1.0), branch, points)
+        numeric[:, k] = (up - down) / (2 * step)
+    scale = np.maximum(np.linalg.norm(numeric, axis=-1), 1e-3)[:, None]
+    assert np.max(np.abs(gradient - numeric) / scale) < 1e-5
+
+
+# ---------------------------------------------------------------------------------- the search
+def test_the_search_finds_a_known_maximum_at_every_radius():
+    """Yoshikawa's measure of the RRR arm with unit links at radius r: the best over the
+    self-motion, by a dense scan of q₃ with the closed-form IK (the same chart; the base is
+    reached only at q₃ = ±2π/3), is the search's to the scan's resolution — and the search's
+    configurations reach their points."""
+    arm = Arm("RRR", (1.0, 1.0, 1.0))
+    radii = np.linspace(0.0, 3.0, 31)
+    points = np.stack([radii, np.zeros_like(radii)], axis=-1)
+    found = best_over_self_motion(arm, "yoshikawa", points, SelfMotionBudget(64, 2, 100))
+    q3 = np.concatenate([np.linspace(-PI, PI, 20001), [-2 * PI / 3, 2 * PI / 3]])  # + the base's
+    best = np.full(radii.size, -np.inf)
+    for sign in (1.0, -1.0):
+        values, reachable = chart_values(
+            arm,
+            "yoshikawa",
+            np.broadcast_to(q3[:, None, None], (q3.size, radii.size, 1)),
+            np.full((q3.size, radii.size), sign),
+            np.broadcast_to(points, (q3.size, radii.size, 2)),
+        )
+        best = np.maximum(best, np.where(reachable, values, -np.inf).max(axis=0))
+    # The scan steps 3e-4 rad: the search is at least as good, and better by less than
+    # what that step can miss.
+    assert np.all(found.values >= best - 1e-12)
+    assert np.all(found.values <= best + 1e-5)
+    assert np.all(found.values >= found.sampled - 1e-15)  # never worse than the samples
+    np.testing.assert_allclose(arm.forward_kinematics(found.q), points, atol=1e-12)
+    np.testing.assert_allclose(svd_metric(arm.jacobian(found.q), "yoshikawa"), found.values)
+
+
+def test_the_search_reaches_the_base_the_rim_and_nothing_outside():
+    arm = Arm("RRRR", (1.0, 1.0, 1.0, 1.0))
+    points = np.array([[0.0, 0.0], [4.0, 0.0], [0.0, -4.0], [4.0 + 1e-6, 0.0], [3.0, 3.0]])
+    found = best_over_self_motion(arm, "isotropy", points)
+    np.testing.assert_array_equal(np.isfinite(found.values), [True, True, True, False, False])
+    np.testing.assert_allclose(arm.forward_kinematics(found.q[:3]), points[:3], atol=1e-12)
+    assert found.values[0] == pytest.approx(1.0, abs=1e-9)  # a square reaches the base
+    assert np.isnan(found.q[3:]).all()
+
+
+def test_the_search_keeps_joint_limits():
+    arm = Arm(
+        "RRRR", (1.0, 0.8, 0.6, 0.5), limits=((-1.0, 2.0), (-2.0, 0.5), (-PI, PI), (0.2, 2.5))
+    )
+    rng = np.random.default_rng(4)
+    points = arm.forward_kinematics(rng.uniform(arm.lower, arm.upper, (200, 4)))
+    found = best_over_self_motion(arm, "yoshikawa", points)
+    assert np.isfinite(found.values).all()  # every point came from a configuration within them
+    assert arm.within_limits(found.q).all()
+    np.testing.assert_allclose(arm.forward_kinematics(found.q), points, atol=1e-12)
+
+
+def test_the_budget_names_its_keys():
+    with pytest.raises(ManipError, match=r"^grid\.samples: 0 must be >= 1$"):
+        SelfMotionBudget(samples=0)
+    with pytest.raises(ManipError, match=r"^grid\.starts: 9 must be in \[1, 8\]"):
+        SelfMotionBudget(samples=4, starts=9)
+    with pytest.raises(ManipError, match=r"^grid\.refine_steps: -1 must be >= 0$"):
+        SelfMotionBudget(refine_steps=-1)
+    with pytest.raises(ManipError, match=r"^arm\.lengths: .*first link > 0"):
+        best_over_self_motion(Arm("RRR", (0.0, 1.0, 1.0)), "isotropy", np.zeros((1, 2)))
+    with pytest.raises(ManipError, match=r"needs a redundant chain of revolute joints"):
+        best_over_self_motion(Arm("RR", (1.0, 1.0)), "isotropy", np.zeros((1, 2)))
