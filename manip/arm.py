@@ -28,6 +28,7 @@ relative one.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -241,13 +242,14 @@ class Arm:
         return inside
 
     # ------------------------------------------------------------------ reach
-    @property
+    @cached_property
     def radial_range(self) -> tuple[float, float]:
         """Inner and outer radius of the reachable annulus about the base.
 
         Exact for chains of revolute joints with full-turn limits (``[max(0, 2 aₘₐₓ − Σa), Σa]``)
         and for 2-DOF arms (from the closed-form IK); for other chains a bound from a dense
-        joint-space sample, which the caller should treat as approximate.
+        joint-space sample (:func:`_limit_samples`), which the caller should treat as
+        approximate. Computed once per arm.
         """
         lengths = np.asarray(self.lengths)
         full_turn = all(lo <= -np.pi + 1e-12 and hi >= np.pi - 1e-12 for lo, hi in self.limits)
@@ -259,7 +261,7 @@ class Arm:
             radii = np.abs(offsets + np.array(self.limits[1]))
             crosses_zero = (offsets + self.limits[1][0]) * (offsets + self.limits[1][1]) <= 0
             return (0.0 if crosses_zero else float(radii.min())), float(radii.max())
-        samples = _limit_grid(self, points_per_joint=max(8, round(200_000 ** (1 / self.dof))))
+        samples = _limit_samples(self)
         radii = np.linalg.norm(self.forward_kinematics(samples), axis=-1)
         return float(radii.min()), float(radii.max())
 
@@ -506,6 +508,25 @@ def _limit_grid(arm: Arm, points_per_joint: int) -> np.ndarray:
     """A regular grid over the joint limits, ``(points_per_joint ** n, n)``."""
     axes = [np.linspace(lo, hi, points_per_joint) for lo, hi in arm.limits]
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, arm.dof)
+
+
+#: Configurations :func:`_limit_samples` takes at most (a grid of 8 per joint up to 6 joints).
+LIMIT_SAMPLES = 2**18
+
+
+def _limit_samples(arm: Arm) -> np.ndarray:
+    """Configurations over the joint limits for :attr:`Arm.radial_range`: a regular grid of at
+    least 8 per joint while that is at most :data:`LIMIT_SAMPLES`; beyond (7 joints and more,
+    where a grid grows exponentially), that many uniform ones (fixed seed) and, in relative
+    angles, the chain as stretched as its limits allow (each joint nearest 0), which reaches
+    the farthest when 0 is inside every limit."""
+    per_joint = max(8, round(200_000 ** (1 / arm.dof)))
+    if per_joint**arm.dof <= LIMIT_SAMPLES:
+        return _limit_grid(arm, per_joint)
+    samples = np.random.default_rng(0).uniform(arm.lower, arm.upper, (LIMIT_SAMPLES, arm.dof))
+    if arm.angle_convention == "relative":
+        samples[0] = np.clip(0.0, arm.lower, arm.upper)
+    return samples
 
 
 # ---------------------------------------------------------------------- shipped arms

@@ -408,3 +408,19 @@ def test_numeric_ik_does_not_report_a_target_just_beyond_reach_as_converged():
     arm = rrr_arm()
     _, converged = arm.inverse_kinematics_numeric(np.array([[3.0 + 2e-5, 0.0]]), np.full(3, 0.5))
     assert not converged[0]
+
+
+def test_radial_range_of_a_long_chain_with_limits_is_not_exponential_in_the_joints():
+    """A grid of 8 per joint would be 8¹⁰ configurations (8²⁴ for 24 joints): past six joints
+    the sample is of fixed size, and holds the chain as stretched as its limits allow."""
+    import time
+
+    arm = Arm("R" * 10, (1.0,) * 10, limits=((-1.0, 1.0),) + ((-PI, PI),) * 9)
+    started = time.perf_counter()
+    inner, outer = arm.radial_range
+    assert time.perf_counter() - started < 10.0  # ~0.5 s here; a grid would not finish
+    assert outer == pytest.approx(10.0, abs=1e-12)  # stretched (0 is inside every limit)
+    assert 0.0 <= inner < 1.0
+    assert arm.radial_range is arm.radial_range  # computed once
+    long = Arm("R" * 24, (1.0,) * 24, limits=((0.1, 1.0),) * 24)
+    assert 0.0 < long.reach < 24.0
