@@ -245,6 +245,15 @@ def _relative_limits(arm: Arm) -> list[tuple[float, float]]:
 
 
 # ---------------------------------------------------------------------------------- the chart
+def turns_freely(arm: Arm) -> bool:
+    """Whether the limits let the whole arm turn about its base by any angle (``q₁`` a full
+    turn in relative angles; no restricting limit in absolute ones, where the turn adds to
+    every coordinate). Then every metric is a function of the radius alone."""
+    if arm.angle_convention == "relative":
+        return not bool(arm._restricting[0])
+    return not bool(arm._restricting.any())
+
+
 def check_chain(arm: Arm) -> None:
     """Raise :class:`ManipError` unless ``arm`` is a redundant chain the chart covers."""
     if arm.dof < 3 or arm.joints != "R" * arm.dof:
@@ -366,19 +375,56 @@ def _configuration(
     """The configurations ``(..., n)`` (the arm's coordinates, revolute ones wrapped) of chart
     points ``d: (..., n − 2)``, ``branch: (...)`` on ``points: (..., 2)`` and whether each is
     reachable within the limits (eq. 2)."""
-    a1 = float(arm.lengths[0])
     distal = _distal(arm, d)
     r_sq = points[..., 0] ** 2 + points[..., 1] ** 2
-    placed = _place(a1, distal, r_sq, branch)
-    length = distal.length
-    q_relative = np.empty((*d.shape[:-1], arm.dof))
-    q_relative[..., 0] = np.arctan2(points[..., 1], points[..., 0]) - np.arctan2(
+    placed = _place(float(arm.lengths[0]), distal, r_sq, branch)
+    q = _assemble(arm, d, distal, placed, points)
+    return q, placed.reachable & arm.within_limits(q)
+
+
+def _shoulder(arm: Arm, distal: _Distal, placed: _Placed, points: np.ndarray) -> np.ndarray:
+    """``q₁`` of eq. 2 (not wrapped)."""
+    a1, length = float(arm.lengths[0]), distal.length
+    return np.arctan2(points[..., 1], points[..., 0]) - np.arctan2(
         length * placed.sin_gamma, a1 + length * placed.cos_gamma
     )
+
+
+def _assemble(
+    arm: Arm, d: np.ndarray, distal: _Distal, placed: _Placed, points: np.ndarray
+) -> np.ndarray:
+    """The configurations of eq. 2 from the chart's pieces, in the arm's coordinates."""
+    q_relative = np.empty((*np.broadcast_shapes(d.shape[:-1], placed.cos_q2.shape), arm.dof))
+    q_relative[..., 0] = _shoulder(arm, distal, placed, points)
     q_relative[..., 1] = np.arctan2(placed.sin_q2, placed.cos_q2)
     q_relative[..., 2:] = d
-    q = wrap_angle(arm.from_relative(q_relative))
-    return q, placed.reachable & arm.within_limits(q)
+    return wrap_angle(arm.from_relative(q_relative))
+
+
+def _within_limits(
+    arm: Arm, d: np.ndarray, distal: _Distal, placed: _Placed, points: np.ndarray
+) -> np.ndarray | bool:
+    """Whether chart points keep the joint limits (as :meth:`Arm.within_limits`). In relative
+    angles from ``q₁``, ``q₂`` and the distal joints alone, without a configuration."""
+    if not arm._restricting.any():
+        return True
+    if arm.angle_convention == "absolute":
+        return arm.within_limits(_assemble(arm, d, distal, placed, points))
+    inside: np.ndarray | bool = True
+    if arm._restricting[0]:
+        inside = _inside(arm, 0, _shoulder(arm, distal, placed, points))
+    if arm._restricting[1]:
+        inside = inside & _inside(arm, 1, np.arctan2(placed.sin_q2, placed.cos_q2))
+    for j in np.flatnonzero(arm._restricting[2:]):  # the distal joints with limits (a few)
+        inside = inside & _inside(arm, j + 2, d[..., j])
+    return inside
+
+
+def _inside(arm: Arm, joint: int, value: np.ndarray) -> np.ndarray:
+    lower, upper = arm.limits[joint]
+    slack = 1e-9 * max(upper - lower, 1.0)  # as Arm.within_limits
+    value = wrap_angle(value)
+    return (value >= lower - slack) & (value <= upper + slack)
 
 
 def chart_values(
@@ -390,9 +436,7 @@ def chart_values(
     r_sq = points[..., 0] ** 2 + points[..., 1] ** 2
     placed = _place(float(arm.lengths[0]), distal, r_sq, branch)
     a, b, c, _, _ = _gram(arm, distal, placed)
-    reachable = placed.reachable
-    if arm._restricting.any():
-        reachable = reachable & _configuration(arm, d, branch, points)[1]
+    reachable = placed.reachable & _within_limits(arm, d, distal, placed, points)
     return _metric_of_gram(metric, a, b, c), reachable
 
 
@@ -441,9 +485,7 @@ def chart_gradient(
     r_sq = points[..., 0] ** 2 + points[..., 1] ** 2
     placed = _place(float(arm.lengths[0]), distal, r_sq, branch)
     a, b, c, wx, wy = _gram(arm, distal, placed)
-    reachable = placed.reachable
-    if arm._restricting.any():
-        reachable = reachable & _configuration(arm, d, branch, points)[1]
+    reachable = placed.reachable & _within_limits(arm, d, distal, placed, points)
     values = _metric_of_gram(metric, a, b, c)
     weights = _objective_weights(metric, reduce, a, b, c)
     w_xx, w_xy, w_yy = (np.asarray(w)[..., None] for w in weights)
@@ -639,22 +681,13 @@ def _search_block(
     r_sq = points[:, 0] ** 2 + points[:, 1] ** 2
     for first in range(0, samples.shape[0], SAMPLE_BLOCK):  # a loop over blocks of samples
         chunk = samples[first : first + SAMPLE_BLOCK]
+        distal = _column(_distal(arm, chunk))  # (S, 1) against the points
         scores = []
         for sign in (1.0, -1.0):
-            distal = _distal(arm, chunk)
-            placed = _place(float(arm.lengths[0]), _column(distal), r_sq[None, :], sign)
-            a, b, c, _, _ = _gram(arm, _column(distal), placed)
-            reachable = placed.reachable
-            if arm._restricting.any():
-                reachable = (
-                    reachable
-                    & _configuration(
-                        arm,
-                        np.broadcast_to(chunk[:, None, :], (chunk.shape[0], count, arm.dof - 2)),
-                        np.full((chunk.shape[0], count), sign),
-                        np.broadcast_to(points, (chunk.shape[0], count, 2)),
-                    )[1]
-                )
+            placed = _place(float(arm.lengths[0]), distal, r_sq[None, :], sign)
+            a, b, c, _, _ = _gram(arm, distal, placed)
+            within = _within_limits(arm, chunk[:, None, :], distal, placed, points[None])
+            reachable = placed.reachable & within
             scores.append(_score(_metric_of_gram(metric, a, b, c), reachable, reduce))
         # (2 * chunk, count), row 2i + branch: sample first + i on branch up (0) / down (1)
         chunk_scores = np.stack(scores, axis=1).reshape(-1, count)

@@ -22,7 +22,7 @@ from manip.arm import Arm, Elbow, rr_elbow, rr_shoulder, wrap_angle
 from manip.errors import ManipError
 from manip.linalg import gram_max
 from manip.metrics import metric_function, metric_of_invariants, snapped_determinant
-from manip.selfmotion import SelfMotionBudget, best_over_self_motion, check_chain
+from manip.selfmotion import SelfMotionBudget, best_over_self_motion, check_chain, turns_freely
 
 
 @dataclass(frozen=True)
@@ -287,11 +287,7 @@ def self_motion_task_grid(
     )
     rows, columns = np.divmod(candidates, nx)
     px, py = x_axis[columns], y_axis[rows]
-    rotational = (
-        not arm._restricting[0]
-        if arm.angle_convention == "relative"
-        else not arm._restricting.any()
-    )
+    rotational = turns_freely(arm)
     if rotational:
         # The node's offset from the centre in half-steps: (2i − (n − 1)) is an integer, so
         # nodes at one radius share one key exactly. Keys are sorted: the next radius out

@@ -21,6 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from manip.arm import REVOLUTE_LIMITS, Arm
 from manip.errors import ManipError
+from manip.selfmotion import SelfMotionBudget
 from manip.trajectories import check_in_workspace
 from runner.config.controllers import CONTROLLERS, ControllerConfig
 from runner.config.schema import ArmConfig, GridConfig, RecordingConfig, SimConfig
@@ -223,12 +224,26 @@ def build_grid(grid_cfg: DictConfig) -> GridSpec:
         f"grid.ellipse_resolution: {grid.ellipse_resolution} must be >= 1",
     )
     require(grid.ellipse_scale > 0, f"grid.ellipse_scale: {grid.ellipse_scale} must be > 0")
+    require(
+        1 <= grid.samples <= 1_000_000,
+        f"grid.samples: {grid.samples} must be in [1, 1000000] distal samples per point",
+    )
+    require(
+        1 <= grid.starts <= min(64, 2 * grid.samples),
+        f"grid.starts: {grid.starts} must be in [1, {min(64, 2 * grid.samples)}] starts per "
+        f"point (at most 64 and 2 x grid.samples, the samples' two branches)",
+    )
+    require(
+        0 <= grid.refine_steps <= 10_000,
+        f"grid.refine_steps: {grid.refine_steps} must be in [0, 10000] ascent steps",
+    )
     return GridSpec(
         resolution=int(grid.resolution),
         joint_resolution=int(grid.joint_resolution),
         elbow=grid.elbow.value,
         ellipse_resolution=int(grid.ellipse_resolution),
         ellipse_scale=float(grid.ellipse_scale),
+        self_motion=SelfMotionBudget(int(grid.samples), int(grid.starts), int(grid.refine_steps)),
     )
 
 

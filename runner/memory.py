@@ -3,15 +3,22 @@
 A job that cannot fit fails at once with one line naming the keys to change and the estimate,
 instead of dying in an allocation an hour in (or taking a shared, swapless machine down). The
 models count what grows with the job's size, in bytes; their coefficients are peak-RSS
-measurements of jobs on this project's machines (``benchmarks/README.md``, "Memory"), rounded
-up, and the total gets :data:`SAFETY` on top:
+measurements of jobs on this project's machines (``benchmarks/README.md``, "Memory"; for the
+self-motion search "n-link workspace maps"), rounded up, and the total gets :data:`SAFETY` on
+top:
 
 - tracking: ``R (400 + 300 n)`` for the rollouts simulated together (their state, the
   controller's temporaries of one step, the summary table) plus ``S K (180 + 120 n)`` for the
   series of the ``S`` recorded rollouts, ``K`` samples each (kept, made into the time-series
   table, and recorded);
-- workspace: per task-grid point ``40 + 16 n`` (closed-form IK) or ``100 n`` (the best over
-  the self-motion); per joint-grid sample ``40 (n + 2)``.
+- workspace: per task-grid point ``40 + 16 n`` (closed-form IK) or, for the best over the
+  self-motion (:mod:`manip.selfmotion`), ``80 + 36 n`` where the arm may turn as a whole (the
+  search runs once per radius; what grows is the grid's configurations, gathered, turned and
+  written) and ``40 + 100 n`` where a joint limit stops it (a search at every point, each
+  keeping its start, its best configuration and its score); per joint-grid sample
+  ``40 (n + 2)``. The search's own arrays are per block of points, not per point: in the
+  fixed part. Its budget (``grid.samples``, ``grid.starts``, ``grid.refine_steps``) costs time,
+  not memory.
 
 What the process already holds (the interpreter, NumPy, pandas: about 150 MiB) is not counted:
 it is not part of the machine's available memory any more when the check runs.
@@ -22,6 +29,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
+from manip.selfmotion import turns_freely
 from runner.errors import ConfigError
 from runner.specs import Spec, TrackingSpec, WorkspaceSpec
 
@@ -75,7 +83,7 @@ def _workspace(spec: WorkspaceSpec) -> Estimate:
     if n == 2:
         per_point = 40.0 + 16.0 * n
     elif arm.joints == "R" * n:
-        per_point = 100.0 * n
+        per_point = 80.0 + 36.0 * n if turns_freely(arm) else 40.0 + 100.0 * n
     else:  # the joint-space grid, binned into the task grid
         samples = float(grid.joint_resolution) ** n
         return _total(

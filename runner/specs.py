@@ -10,25 +10,28 @@ row has no ``controller.*`` column.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 from manip.arm import Arm
 from manip.controllers import Controller
+from manip.selfmotion import SelfMotionBudget
 from manip.trajectories import Trajectory
 
 
 @dataclass(frozen=True)
 class GridSpec:
     """The workspace grids: ``resolution²`` task-plane points (closed-form IK on the ``elbow``
-    branch for 2-DOF arms), ``joint_resolution`` samples per joint for arms without closed-form
-    IK, ``ellipse_resolution²`` ellipses drawn at ``ellipse_scale``."""
+    branch for 2-DOF arms; for redundant all-revolute arms the best over the self-motion,
+    searched with ``self_motion``), ``joint_resolution`` samples per joint for other arms,
+    ``ellipse_resolution²`` ellipses drawn at ``ellipse_scale``."""
 
     resolution: int
     joint_resolution: int
     elbow: str
     ellipse_resolution: int
     ellipse_scale: float
+    self_motion: SelfMotionBudget = field(default_factory=SelfMotionBudget)
 
 
 @dataclass(frozen=True)

@@ -54,10 +54,19 @@ class MetricConfig:
 class GridConfig:
     #: points per axis of the task-plane grid
     resolution: int = 201
-    #: samples per joint of the joint-space grid (arms without closed-form IK)
+    #: samples per joint of the joint-space grid, binned into the task grid: only for arms that
+    #: are neither 2-DOF nor all-revolute (RRP, PRR, ...); no effect on RR, RP, RRR, RRRR, ...
     joint_resolution: int = 48
-    #: IK branch of the task-plane grid
+    #: IK branch of the task-plane grid (2-DOF arms; a redundant arm searches both)
     elbow: Elbow = Elbow.up
+    #: redundant all-revolute arms (RRR, RRRR, ...): distal-joint samples of the self-motion
+    #: search at every grid point (each with the closed-form IK of the RR arm it leaves, on
+    #: both branches)
+    samples: int = 1024
+    #: ... of which the best this many per point are refined by quasi-Newton ascent
+    starts: int = 4
+    #: ... for at most this many steps each (0: the best sample is the answer)
+    refine_steps: int = 100
     #: points per axis of the sparser ellipse grid
     ellipse_resolution: int = 9
     #: ellipse drawing scale (the report drew them at 1:15)

@@ -2,14 +2,18 @@
 
 :func:`compute` is pure (no I/O); :mod:`runner.writers.workspace` turns its result into
 ``summary.parquet``, ``grid.parquet`` and ``run.rrd``. Three ways to cover the workspace, by
-what the arm allows (the summary's ``samples``):
+what the arm allows (the summary's ``samples``, and ``map_method``):
 
-- ``task_grid``: a ``resolution²`` grid of the task plane with closed-form IK at every point
-  (2-DOF arms, on the ``grid.elbow`` branch);
-- ``task_grid_best_over_self_motion``: the same grid, each point with the best value over the
-  arm's self-motion (redundant chains of revolute joints);
-- ``joint_grid``: ``joint_resolution`` samples per joint mapped by FK and binned into the task
-  grid's cells, the best value per cell (any other arm).
+- ``task_grid`` (``closed_form_ik``): a ``resolution²`` grid of the task plane with
+  closed-form IK at every point (2-DOF arms, on the ``grid.elbow`` branch);
+- ``task_grid_best_over_self_motion`` (``self_motion_search``): the same grid, each point with
+  the largest value found over the arm's self-motion (redundant chains of revolute joints):
+  ``grid.samples`` Halton samples of the distal joints, the ``grid.starts`` best refined by
+  ``grid.refine_steps`` quasi-Newton steps (:mod:`manip.selfmotion`);
+- ``joint_grid`` (``joint_grid_binned``): ``joint_resolution`` samples per joint mapped by FK
+  and binned into the task grid's cells, the best value per cell (any other arm).
+
+The summary's ``map_budget`` says what the method spent.
 """
 
 from __future__ import annotations
@@ -46,6 +50,7 @@ class WorkspaceResult:
     Attributes:
         spec: the job's spec.
         samples: how the workspace was covered (see the module docstring).
+        map_method, map_budget: the method that made the map and what it spent.
         x_axis, y_axis: ``(nx,)``, ``(ny,)`` the task-plane grid of the heat map.
         heat_map: ``(ny, nx)`` the metric there, NaN where unreachable.
         task_grid: the task-plane grid with its configurations, or None (``joint_grid``).
@@ -57,6 +62,8 @@ class WorkspaceResult:
 
     spec: WorkspaceSpec
     samples: str
+    map_method: str
+    map_budget: str
     x_axis: np.ndarray
     y_axis: np.ndarray
     heat_map: np.ndarray
@@ -85,6 +92,10 @@ def compute(
         values = grid.values[grid.reachable]  # (N,)
         low, high = task_grid_extrema(grid)
         samples = "task_grid" if arm.dof == 2 else "task_grid_best_over_self_motion"
+        if grid.search is None:
+            method, budget = "closed_form_ik", f"1 IK solution per point (elbow {spec.grid.elbow})"
+        else:
+            method, budget = "self_motion_search", f"per point: {grid.search.budget.describe()}"
     else:
         joint_samples = joint_space_grid(arm, metric, spec.grid.joint_resolution)
         x_axis, y_axis = square_axes(arm, spec.grid.resolution)
@@ -92,11 +103,28 @@ def compute(
         heat_map = bin_to_task_grid(joint_samples.points, values, x_axis, y_axis, reduce="max")
         low, high = metric_extrema(values, joint_samples.points, joint_samples.q)
         samples = "joint_grid"
+        method = "joint_grid_binned"
+        budget = (
+            f"{spec.grid.joint_resolution}^{arm.dof} = {values.size} joint samples, "
+            "the largest value per cell"
+        )
     ellipses = manipulability_ellipses(
         arm, ellipse_configurations(spec), scale=spec.grid.ellipse_scale
     )
     return WorkspaceResult(
-        spec, samples, x_axis, y_axis, heat_map, grid, joint_samples, values, low, high, ellipses
+        spec,
+        samples,
+        method,
+        budget,
+        x_axis,
+        y_axis,
+        heat_map,
+        grid,
+        joint_samples,
+        values,
+        low,
+        high,
+        ellipses,
     )
 
 
@@ -114,7 +142,7 @@ def task_grid(
         return task_space_grid(arm, spec.metric, resolution, spec.grid.elbow, progress, rows_done)
     if arm.joints == "R" * arm.dof:
         grid = self_motion_task_grid(
-            arm, spec.metric, resolution, spec.grid.joint_resolution, progress=progress
+            arm, spec.metric, resolution, spec.grid.self_motion, progress=progress
         )
         if rows_done is not None:
             rows_done(grid, slice(0, grid.y_axis.size))

@@ -80,9 +80,20 @@ def _extremum_columns(prefix: str, extremum: Extremum) -> dict[str, float]:
     return columns
 
 
+def _converged_share(result: WorkspaceResult) -> float:
+    """The share of reachable points whose self-motion ascent converged; NaN for the other
+    methods."""
+    grid = result.task_grid
+    if grid is None or grid.search is None:
+        return float("nan")
+    return float(np.mean(grid.search.converged[grid.reachable]))
+
+
 def summary_row(result: WorkspaceResult) -> dict[str, Any]:
     """The job's summary: the metric's extrema (where, in task and joint coordinates), mean,
-    median, how the workspace was sampled and the heat map's extent."""
+    median, how the workspace was sampled (``samples``; ``map_method`` and ``map_budget``, and
+    for a self-motion search ``map_converged``, the share of points whose ascent converged)
+    and the heat map's extent."""
     spec = result.spec
     x_axis, y_axis = result.x_axis, result.y_axis
     return {
@@ -97,6 +108,9 @@ def summary_row(result: WorkspaceResult) -> dict[str, Any]:
         "median": float(np.median(result.values)),
         "points": int(result.values.size),
         "samples": result.samples,
+        "map_method": result.map_method,
+        "map_budget": result.map_budget,
+        "map_converged": _converged_share(result),
         **_extremum_columns("argmin", result.low),
         **_extremum_columns("argmax", result.high),
         "ellipses": len(result.ellipses.centers),

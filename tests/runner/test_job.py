@@ -104,7 +104,7 @@ def test_workspace_job_writes_summary_grid_and_recording(run_job):
 
 def test_workspace_job_of_a_redundant_arm_maps_the_best_over_the_self_motion(run_job):
     summary, out = run_job(
-        "arm=rrr", "metric=yoshikawa", "grid.resolution=31", "grid.joint_resolution=12"
+        "arm=rrr", "metric=yoshikawa", "grid.resolution=31", "grid.samples=64"
     )
     row = summary.iloc[0]
     assert row["samples"] == "task_grid_best_over_self_motion"
