@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 BENCHMARKS = ROOT / "benchmarks"
 
 #: script -> the targets whose lines it prints
@@ -31,13 +31,14 @@ SCRIPTS = {
     "logging_share.py": {"5"},
     "sweep_overhead.py": {"6"},
     "parallel_sweep.py": {"6a"},
+    "nlink_workspace.py": {"7a", "7b", "7c"},
 }
 #: profiles.py subcommands run at their --quick sizes (the helper behind the README's profiles)
 PROFILES = ["grid", "tracking"]
 #: ``target N <label>: <figure><unit> (goal <op> <bound><unit>) [met|MISSED]``
 LINE = re.compile(
     r"^target (?P<target>\d+[a-z]?)(?: \(optional\))? (?P<label>.+): (?P<figure>[-+0-9.e]+) ?"
-    r"(?P<unit>x|%|MiB) \(goal (?:<=|<|>=|>) [0-9.]+ ?(?:x|%|MiB)\) \[(?:met|MISSED)\]$"
+    r"(?P<unit>x|%|MiB|s) \(goal (?:<=|<|>=|>) [0-9.]+ ?(?:x|%|MiB|s)\) \[(?:met|MISSED)\]$"
 )
 
 
