@@ -140,9 +140,9 @@ class SelfMotionBudget:
     ``grid.refine_steps``'s (``benchmarks/README.md``, "n-link workspace maps", for what they
     buy)."""
 
-    samples: int = 1024
-    starts: int = 4
-    refine_steps: int = 100
+    samples: int = 2048
+    starts: int = 8
+    refine_steps: int = 150
 
     def __post_init__(self) -> None:
         if self.samples < 1:
@@ -156,7 +156,7 @@ class SelfMotionBudget:
             raise ManipError(f"grid.refine_steps: {self.refine_steps} must be >= 0")
 
     def describe(self) -> str:
-        """One line for tables: ``"1024 halton samples x 2 branches, 4 starts x 100 ascent
+        """One line for tables: ``"2048 halton samples x 2 branches, 8 starts x 150 ascent
         steps"``."""
         return (
             f"{self.samples} halton samples x 2 branches, "
@@ -932,22 +932,27 @@ def _project_length(
 
     the smallest step that corrects ``ℓ`` to first order, until ``|ℓ − ℓ*| ≤ 10⁻¹⁴ Σ a``;
     ``d: (..., n − 2)``, ``wanted`` broadcast against ``(...)``."""
-    d = np.array(d, dtype=float)
+    shape = d.shape
+    d = np.array(d, dtype=float).reshape(-1, shape[-1])
+    wanted = np.broadcast_to(wanted, shape[:-1]).reshape(-1)
     full_turn = np.array([hi - lo >= 2.0 * np.pi - 1e-12 for lo, hi in _relative_limits(arm)[2:]])
     close_enough = 1e-14 * float(np.sum(arm.lengths))
+    rows = np.arange(d.shape[0])  # the rows still off their length
     for _ in range(iterations):  # a loop over Newton steps
-        distal = _distal(arm, d)
+        distal = _distal(arm, d[rows])
         length = distal.length
-        error = length - wanted
-        if np.all(np.abs(error) <= close_enough):
+        error = length - wanted[rows]
+        off = np.abs(error) > close_enough
+        if not off.any():
             break
-        tx, ty = distal.tails_x[..., 1:], distal.tails_y[..., 1:]
+        rows, error, length = rows[off], error[off], length[off]
+        tx, ty = distal.tails_x[off, 1:], distal.tails_y[off, 1:]
         with np.errstate(divide="ignore", invalid="ignore"):
-            gradient = (-distal.vx[..., None] * ty + distal.vy[..., None] * tx) / length[..., None]
+            gradient = (-distal.vx[off, None] * ty + distal.vy[off, None] * tx) / length[:, None]
             step = error / np.sum(gradient * gradient, axis=-1)
         step = np.where(np.isfinite(step), step, 0.0)
-        d -= step[..., None] * np.nan_to_num(gradient)
-    return np.where(full_turn, wrap_angle(d), d)
+        d[rows] -= step[:, None] * np.nan_to_num(gradient)
+    return np.where(full_turn, wrap_angle(d), d).reshape(shape)
 
 
 def _column(distal: _Distal) -> _Distal:

@@ -62,11 +62,11 @@ class GridConfig:
     #: redundant all-revolute arms (RRR, RRRR, ...): distal-joint samples of the self-motion
     #: search at every grid point (each with the closed-form IK of the RR arm it leaves, on
     #: both branches)
-    samples: int = 1024
+    samples: int = 2048
     #: ... of which the best this many per point are refined by quasi-Newton ascent
-    starts: int = 4
+    starts: int = 8
     #: ... for at most this many steps each (0: the best sample is the answer)
-    refine_steps: int = 100
+    refine_steps: int = 150
     #: points per axis of the sparser ellipse grid
     ellipse_resolution: int = 9
     #: ellipse drawing scale (the report drew them at 1:15)

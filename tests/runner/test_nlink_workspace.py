@@ -32,10 +32,10 @@ def test_an_rrrr_job_maps_the_search_and_says_how(run_job):
     assert row["map_method"] == "self_motion_search"
     assert (
         row["map_budget"]
-        == "per point: 1024 halton samples x 2 branches, 4 starts x 100 ascent steps"
+        == "per point: 2048 halton samples x 2 branches, 8 starts x 150 ascent steps"
     )
     assert (
-        row["grid.samples"] == 1024 and row["grid.starts"] == 4 and row["grid.refine_steps"] == 100
+        row["grid.samples"] == 2048 and row["grid.starts"] == 8 and row["grid.refine_steps"] == 150
     )
     assert 0.9 <= row["map_converged"] <= 1.0
     grid = pd.read_parquet(out / "grid.parquet")
