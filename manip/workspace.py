@@ -300,7 +300,13 @@ def self_motion_task_grid(
     else:
         targets = np.stack([px, py], axis=-1)
         neighbours = _grid_neighbours(candidates, nx, ny)
-    found = best_over_self_motion(arm, metric, targets, budget, reduce, progress, neighbours)
+    report = None
+    if progress is not None:  # in grid nodes, whether the search runs per node or per radius
+
+        def report(done: int, total: int) -> None:
+            progress(round(done / total * candidates.size), candidates.size)
+
+    found = best_over_self_motion(arm, metric, targets, budget, reduce, report, neighbours)
     q_found, sampled, converged = found.q, found.sampled, found.converged
     if rotational:
         q_relative = arm.to_relative(q_found)[inverse]
