@@ -8,6 +8,7 @@ ascent steps — not exponential in ``n`` as a full grid over the distal joints 
 
 The distal chart
 ----------------
+Planar vectors are complex numbers here: ``e^{i c}`` is the unit vector at the angle ``c``.
 Fix the relative distal joints ``d = (q₃, …, qₙ)``. In the frame of link 2, link ``i ≥ 2``
 points along ``e^{i cᵢ}`` with ``c₂ = 0`` and ``cᵢ = q₃ + … + qᵢ``, and the tails of the chain
 
