@@ -1,9 +1,9 @@
 """Target 7: workspace maps of n-link arms at a cost linear in the work, not exponential in n.
 
-- **7a** the RRRR workspace job at the defaults (``grid.resolution=201``, ``metric=isotropy``,
+- **9a** the RRRR workspace job at the defaults (``grid.resolution=201``, ``metric=isotropy``,
   the search's default budget), the whole job as ``manip-run`` runs it once Hydra has composed
   it (the spec built, the map, ellipses, ``grid.parquet``, ``run.rrd``, the summary):
-  goal ≤ 20 s. **7b** the same for 8 unit links: ≤ 120 s, and **7c** its largest isotropy
+  goal ≤ 20 s. **9b** the same for 8 unit links: ≤ 120 s, and **9c** its largest isotropy
   index ≥ 0.99 (printed in %: the fixed line format has no unitless figure).
 - **Cost against the joint count**, 3 – 10 unit links at the same resolution: the library map
   (``manip.workspace.self_motion_task_grid``) and the whole job, with the points the search
@@ -96,9 +96,9 @@ def targets(resolution: int, repeats: int) -> None:
             flush=True,
         )
     max_isotropy = rows[8]["max"]
-    value_line("7a", f"RRRR workspace job, defaults ({resolution}^2)", times[4], "<= 20", "s")
-    value_line("7b", f"8-link workspace job, defaults ({resolution}^2)", times[8], "<= 120", "s")
-    value_line("7c", "8-link workspace job, max isotropy index", 100 * max_isotropy, ">= 99", "%")
+    value_line("9a", f"RRRR workspace job, defaults ({resolution}^2)", times[4], "<= 20", "s")
+    value_line("9b", f"8-link workspace job, defaults ({resolution}^2)", times[8], "<= 120", "s")
+    value_line("9c", "8-link workspace job, max isotropy index", 100 * max_isotropy, ">= 99", "%")
 
 
 # ------------------------------------------------------------------------------------ cost

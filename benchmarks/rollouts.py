@@ -5,16 +5,20 @@ Library level: ``manip.simulation.simulate`` for every controller — ``joint_sp
 the redundant RRR arm — tracking the default circle for 2000 steps (``sim.duration=20``,
 ``sim.dt=0.01``) from 1024 initial configurations at once, against the same from one
 (goal: at most 8x, i.e. at least 128x the throughput of running them one by one). Arm,
-trajectory, controller and start configurations come from the job's own config code
-(``runner.build.build_job``, ``runner.jobs.initial_configurations``), outside the timing.
+trajectory, controller and start configurations come from the job's own code
+(``runner.build.build``, ``runner.tasks.tracking.initial_configurations``), outside the
+timing; what is timed is ``manip.simulation.simulate`` with the job's ``sim.*`` settings.
+The new controllers of the redundancy issue are cases too (null-space manipulability and
+joint-limit objectives, task priority in both forms).
 
-Whole job: ``runner.jobs.run_job`` of ``task=tracking`` (the config's defaults: RR arm,
-circle, pseudoinverse) with 1024 rollouts of 20000 steps (``sim.duration=200``) against the
-same job with one rollout (goal: at most 6x). The jobs run interleaved in one fresh child
-process, which reports each job's time and its peak resident memory (the one-rollout job
-runs first, so each side's first run shows its own peak); the child's address space is
-capped (``--memory-limit-gib``) so that a job too big for the machine fails with a
-MemoryError instead of pushing the shared, swapless machine out of memory.
+Whole job: ``runner.job.run_job(runner.build.build(cfg), ...)`` of ``task=tracking`` (the
+config's defaults: RR arm, circle, pseudoinverse) with 1024 rollouts of 20000 steps
+(``sim.duration=200``) against the same job with one rollout (goal: at most 6x). The jobs
+run interleaved in one fresh child process, which reports each job's time and its peak
+resident memory (the one-rollout job runs first, so each side's first run shows its own
+peak); the child's address space is capped (``--memory-limit-gib``) so that a job too big
+for the machine fails with a MemoryError instead of pushing the shared, swapless machine out
+of memory.
 
 Usage: ``uv run python benchmarks/rollouts.py [--quick] [--skip-job] [--job-steps N]``.
 """
@@ -38,18 +42,26 @@ from _bench import (
     parser,
     peak_rss_mib,
     ratio_line,
+    run_whole_job,
     seconds,
 )
 
-#: (arm, controller) of every library-level case.
+#: Joint limits for the joint-limit objective's case (the rrr preset has none).
+LIMITED_RRR = "arm.limits=[[-2.5,2.5],[-2.0,2.0],[-2.0,2.0]]"
+#: (arm, controller, extra overrides, label) of every library-level case.
 CASES = [
-    ("rr", "joint_space"),
-    ("rr", "task_space"),
-    ("rrr", "pseudoinverse"),
-    ("rrr", "augmented"),
-    ("rrr", "nullspace"),
-    ("rrr", "dls"),
-]
+    ("rr", "joint_space", (), "joint_space"),
+    ("rr", "task_space", (), "task_space"),
+    ("rrr", "pseudoinverse", (), "pseudoinverse"),
+    ("rrr", "augmented", (), "augmented"),
+    ("rrr", "nullspace", (), "nullspace"),
+    ("rrr", "nullspace", ("controller.objective=manipulability",), "nullspace manipulability"),
+    ("rrr", "nullspace", ("controller.objective=joint_limits", LIMITED_RRR),
+     "nullspace joint_limits"),
+    ("rrr", "task_priority", (), "task_priority"),
+    ("rrr", "task_priority", ("controller.robust=true",), "task_priority robust"),
+    ("rrr", "dls", (), "dls"),
+]  # fmt: skip
 DT = 0.01
 
 
@@ -63,17 +75,20 @@ def tracking_config(rollouts: int, steps: int, *extra: str):
     )
 
 
-def library_case(arm_name: str, controller: str, rollouts: int, steps: int):
+def library_case(arm_name: str, controller: str, extra, rollouts: int, steps: int):
     """A zero-argument function that runs ``simulate`` once for this case (set up here)."""
-    from runner.build import build_job
-    from runner.jobs import initial_configurations, simulate_job
+    from manip.simulation import simulate
+    from runner.build import build
+    from runner.tasks.tracking import initial_configurations
 
-    cfg = tracking_config(rollouts, steps, f"arm={arm_name}", f"controller={controller}")
-    job = build_job(cfg)
-    q_initial = initial_configurations(cfg, job)
+    cfg = tracking_config(rollouts, steps, f"arm={arm_name}", f"controller={controller}", *extra)
+    spec = build(cfg)
+    q_initial = initial_configurations(spec)
+    sim = spec.sim
 
     def run():
-        return simulate_job(cfg, job, q_initial)
+        return simulate(spec.arm, spec.trajectory, spec.controller, q_initial, sim.dt,
+                        sim.duration, sim.integrator, sim.speed_jump)  # fmt: skip
 
     return run
 
@@ -88,8 +103,6 @@ def child(args) -> None:
     if args.memory_limit_gib > 0:
         limit = int(args.memory_limit_gib * 2**30)
         resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-    from runner.jobs import JobContext, run_job
-
     many, steps, repeats = args.child
     configs = {
         "one": tracking_config(1, steps, *args.job_override),
@@ -97,7 +110,7 @@ def child(args) -> None:
     }
     with tempfile.TemporaryDirectory(prefix="manip-bench-tracking-") as directory:
         # Warm up, untimed: rerun's first log call in a process costs about 0.3 s once.
-        run_job(tracking_config(1, 10, *args.job_override), JobContext(Path(directory) / "job"))
+        run_whole_job(tracking_config(1, 10, *args.job_override), Path(directory) / "job")
     print(json.dumps({"before_mib": peak_rss_mib()}), flush=True)
     for _ in range(repeats):
         for side, cfg in configs.items():
@@ -106,7 +119,7 @@ def child(args) -> None:
                 out = Path(directory) / "job"
                 started = time.perf_counter()
                 try:
-                    run_job(cfg, JobContext(out))
+                    run_whole_job(cfg, out)
                 except MemoryError:
                     report["error"] = (
                         f"MemoryError (address space capped at {args.memory_limit_gib:g} GiB)"
@@ -137,23 +150,23 @@ def library_level(repeats: int, many: int, steps: int) -> None:
         f"library level: simulate(), {many} rollouts vs 1, {steps} steps, "
         f"min of {repeats} interleaved repeats"
     )
-    for arm_name, controller in CASES:
+    for arm_name, controller, extra, label in CASES:
         sides = {
-            "one": library_case(arm_name, controller, 1, steps),
-            "many": library_case(arm_name, controller, many, steps),
+            "one": library_case(arm_name, controller, extra, 1, steps),
+            "many": library_case(arm_name, controller, extra, many, steps),
         }
         for run in sides.values():
             run()  # warm up
         best = interleaved_min(sides, repeats)
         ratio = best["many"] / best["one"]
         print(
-            f"    {arm_name}/{controller}: 1 rollout {seconds(best['one'])}, {many} rollouts "
+            f"    {arm_name}/{label}: 1 rollout {seconds(best['one'])}, {many} rollouts "
             f"{seconds(best['many'])}; throughput {many / ratio:.0f}x one by one "
             f"(goal >= {many // 8})"
         )
         ratio_line(
             4,
-            f"library {arm_name}/{controller} {many} / 1 rollouts of {steps} steps",
+            f"library {arm_name}/{label} {many} / 1 rollouts of {steps} steps",
             ratio,
             "<= 8",
         )

@@ -2,7 +2,8 @@
 
 - :func:`summary_frame` — ``summary.parquet``: one row per rollout (before the config columns);
 - :func:`timeseries_columns` — ``timeseries.parquet``: every step of the chosen rollouts;
-- :func:`log_tracking` — ``run.rrd``: paths, outcome map, animated arms and time series.
+- :func:`log_tracking` — ``run.rrd``: paths, outcome map, animated arms and their
+  manipulability ellipses, time series.
 
 Which rollouts get full series (:func:`runner.tasks.tracking.chosen_rollouts`): the worst, the
 best, then the first few — every rollout's outcome is in the summary.
@@ -17,9 +18,20 @@ import numpy as np
 import pandas as pd
 import rerun as rr
 
-from manip.arm import wrap_angle
+from manip.arm import Arm, wrap_angle
+from manip.ellipses import manipulability_ellipses
+from runner.config.schema import GridConfig
 from runner.tasks.tracking import TrackingResult
 from runner.writers import recording
+
+#: Drawing scale of the manipulability ellipse at the end effector: the semi-axes drawn are
+#: this times the singular values of the position Jacobian, around the end effector — the
+#: convention and the default of the workspace ellipses (``grid.ellipse_scale``, the report's
+#: 1:15), so that the two views draw an ellipse of the same configuration alike.
+ELLIPSE_SCALE: float = GridConfig.ellipse_scale
+#: Points per ellipse outline (closed, 24 segments): the workspace draws 64, but here every
+#: step of every shown rollout has one (25 points are 0.2 MB per rollout and 1000 steps).
+ELLIPSE_POINTS = 25
 
 
 def summary_frame(result: TrackingResult) -> pd.DataFrame:
@@ -34,7 +46,7 @@ def summary_frame(result: TrackingResult) -> pd.DataFrame:
             "error": "",
             "arm": spec.arm.name,
             "metric": spec.metric,
-            **result.statistics,
+            **_summary_statistics(result.statistics),
             **{f"q{i + 1}_initial": result.q_initial[:, i] for i in range(spec.arm.dof)},
             # The path as placed (centre and radii are derived from the arm when null).
             "path": json.dumps(
@@ -43,6 +55,16 @@ def summary_frame(result: TrackingResult) -> pd.DataFrame:
             "in_timeseries": np.isin(np.arange(count), result.in_timeseries),
         }
     )
+
+
+def _summary_statistics(statistics: dict[str, np.ndarray]) -> dict[str, object]:
+    """The statistics as summary columns: a count that may be null is a nullable integer."""
+    columns: dict[str, object] = dict(statistics)
+    # NaN (no complete cycle) becomes <NA>.
+    columns["singular_steps_per_cycle"] = pd.array(
+        statistics["singular_steps_per_cycle"], dtype="Int64"
+    )
+    return columns
 
 
 def timeseries_columns(result: TrackingResult) -> dict[str, np.ndarray]:
@@ -82,17 +104,22 @@ def timeseries_columns(result: TrackingResult) -> dict[str, np.ndarray]:
             # metric=sigma_min is the position Jacobian's; "sigma_min" is the controller's
             # (of [J; C] for the augmented one), so the metric gets its own column name.
             (metric if metric != "sigma_min" else "metric_sigma_min"): long(recorded.metric),
+            "yoshikawa": long(recorded.derived["yoshikawa"]),  # the same as the metric's, if so
             "sigma_min": long(states.sigma_min),
             "singular": long(states.singular),
             "near_singular": long(states.near_singular),
             "speed_jump": long(states.speed_jump),
+            "at_limit": long(recorded.derived["at_limit"]),
         }
     )
+    if states.secondary_error is not None:
+        table["secondary_error"] = long(states.secondary_error)
     return table
 
 
 def log_tracking(rec: rr.RecordingStream, result: TrackingResult) -> None:
-    """Every rollout's start and outcome; the paths, arms and time series of ``result.shown``."""
+    """Every rollout's start and outcome; the paths, arms, manipulability ellipses and time
+    series of ``result.shown``."""
     spec, recorded = result.spec, result.recorded
     arm = spec.arm
     states = recorded.states
@@ -118,16 +145,24 @@ def log_tracking(rec: rr.RecordingStream, result: TrackingResult) -> None:
         recording.log_arm_animation(
             rec, t, arm.joint_positions(states.q[:, c]), r, steps=recorded.steps
         )
+        recording.log_ellipse_animation(
+            rec, t, ellipse_outlines(arm, states.q[:, c]), r, steps=recorded.steps
+        )
+        error, error_names = [recorded.error_norm[:, c], states.error[:, c]], ["|e|", "e_x", "e_y"]
+        if states.secondary_error is not None:  # the secondary task's, beside the primary's
+            error.append(states.secondary_error[:, c])
+            error_names.append("|e2| (secondary)")
         series = {
-            "error": (
-                np.column_stack([recorded.error_norm[:, c], states.error[:, c]]),
-                ["|e|", "e_x", "e_y"],
-            ),
+            "error": (np.column_stack(error), error_names),
             "q": (states.q[:, c], joint_names),
             "qdot": (states.qdot[:, c], [f"qdot{i + 1}" for i in range(arm.dof)]),
             "metric": (recorded.metric[:, c], [spec.metric]),
+            "manipulability": (recorded.derived["yoshikawa"][:, c], ["w"]),
             "singular": (states.sigma_min[:, c], ["sigma_min"]),
         }
+        # Only |e| (and the secondary error) of the error plot at first: with e_x and e_y, 16
+        # rollouts are 48 curves.
+        visible = {"error": [True, False, False, *[True] * (len(error_names) - 3)]}
         for kind, (values, names) in series.items():
             # Coloured by rollout, like its arm and path; named "r<k> <component>".
             colors = np.repeat(recording.rollout_color(r)[None], len(names), axis=0)
@@ -139,6 +174,7 @@ def log_tracking(rec: rr.RecordingStream, result: TrackingResult) -> None:
                 [f"r{r} {name}" for name in names],
                 colors=colors,
                 steps=recorded.steps,
+                visible=visible.get(kind),
             )
         flagged = np.flatnonzero(states.singular[:, c])
         if flagged.size:
@@ -153,3 +189,10 @@ def log_tracking(rec: rr.RecordingStream, result: TrackingResult) -> None:
                 style="points",
                 steps=recorded.steps[flagged],
             )
+
+
+def ellipse_outlines(arm: Arm, q: np.ndarray) -> np.ndarray:
+    """``(T, ELLIPSE_POINTS, 2)`` the manipulability ellipse at every configuration of ``q``
+    ``(T, n)``, drawn at :data:`ELLIPSE_SCALE` around the end effector; a segment where the
+    Jacobian is singular."""
+    return manipulability_ellipses(arm, q, scale=ELLIPSE_SCALE, num_points=ELLIPSE_POINTS).outlines

@@ -91,11 +91,13 @@ def _converged_share(result: WorkspaceResult) -> float:
 
 def summary_row(result: WorkspaceResult) -> dict[str, Any]:
     """The job's summary: the metric's extrema (where, in task and joint coordinates), mean,
-    median, how the workspace was sampled (``samples``; ``map_method`` and ``map_budget``, and
-    for a self-motion search ``map_converged``, the share of points whose ascent converged)
-    and the heat map's extent."""
+    median, the workspace's global indices (:class:`manip.workspace.GlobalIndices`: ``gci``,
+    ``area``, ``dexterous_fraction``, ``dexterous_area``), how the workspace was sampled
+    (``samples``; ``map_method`` and ``map_budget``, and for a self-motion search
+    ``map_converged``, the share of points whose ascent converged) and the heat map's extent."""
     spec = result.spec
     x_axis, y_axis = result.x_axis, result.y_axis
+    indices = result.indices
     return {
         "task": "workspace",
         "status": "ok",
@@ -106,6 +108,10 @@ def summary_row(result: WorkspaceResult) -> dict[str, Any]:
         "max": result.high.value,
         "mean": float(np.mean(result.values)),
         "median": float(np.median(result.values)),
+        "gci": indices.gci,
+        "area": indices.area,
+        "dexterous_fraction": indices.dexterous_fraction,
+        "dexterous_area": indices.dexterous_area,
         "points": int(result.values.size),
         "samples": result.samples,
         "map_method": result.map_method,

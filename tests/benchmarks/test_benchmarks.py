@@ -23,6 +23,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 BENCHMARKS = ROOT / "benchmarks"
 
+pytestmark = pytest.mark.slow
+
 #: script -> the targets whose lines it prints
 SCRIPTS = {
     "grid_field.py": {"1", "2"},
@@ -31,7 +33,9 @@ SCRIPTS = {
     "logging_share.py": {"5"},
     "sweep_overhead.py": {"6"},
     "parallel_sweep.py": {"6a"},
-    "nlink_workspace.py": {"7a", "7b", "7c"},
+    "global_indices.py": {"7"},
+    "streaming.py": {"8"},
+    "nlink_workspace.py": {"9a", "9b", "9c"},
 }
 #: profiles.py subcommands run at their --quick sizes (the helper behind the README's profiles)
 PROFILES = ["grid", "tracking"]
@@ -60,7 +64,7 @@ def quick_runs(tmp_path_factory) -> dict[str, subprocess.CompletedProcess]:
         [
             sys.executable,
             "-c",
-            "import runner.jobs, runner.sweep_view, rerun.chunk, pyarrow.parquet",
+            "import runner.cli, runner.job, runner.sweep.view, rerun.chunk, pyarrow.parquet",
         ],
         cwd=ROOT,
         env=env,
@@ -106,6 +110,9 @@ def test_benchmark_runs_quick_and_prints_its_targets(quick_runs, script):
     # Every line that starts like a target line is in the fixed format.
     started = [line for line in result.stdout.splitlines() if line.startswith("target ")]
     assert len(started) == len(printed), started
+    # A timer that found nothing to wrap, or a phase that was never timed: the code moved.
+    warnings = [line for line in result.stdout.splitlines() if "warning:" in line]
+    assert not warnings, warnings
     assert result.stdout.startswith("machine: "), result.stdout[:200]
 
 
@@ -117,6 +124,10 @@ def test_rollouts_covers_every_controller_and_the_whole_job(quick_runs):
         "rrr/pseudoinverse",
         "rrr/augmented",
         "rrr/nullspace",
+        "rrr/nullspace manipulability",
+        "rrr/nullspace joint_limits",
+        "rrr/task_priority",
+        "rrr/task_priority robust",
         "rrr/dls",
     ]:
         assert any(f"library {case} " in label for label in labels), (case, labels)
@@ -142,3 +153,8 @@ def test_profiles_run_quick(quick_runs, what):
     result = quick_runs[f"profiles.py {what}"]
     assert result.returncode == 0, result.stderr[-2000:]
     assert "Timer unit" in result.stdout  # line_profiler's report
+
+
+def test_global_indices_compare_both_metrics(quick_runs):
+    output = quick_runs["global_indices.py"].stdout
+    assert "metric=yoshikawa: job" in output and "metric=isotropy: job" in output
