@@ -103,6 +103,14 @@ class Arm:
                 raise InvalidArmError(f"arm.limits[{i}]: need lower < upper, got ({lo}, {hi})")
             if joint == "P" and not (np.isfinite(lo) and np.isfinite(hi)):
                 raise InvalidArmError(f"arm.limits[{i}]: a prismatic joint needs finite limits")
+            # Revolute values are wrapped to (−π, π] before they are compared with a limit, so
+            # a limit beyond ±π that is not a full turn would silently drop part of its range.
+            restricts = hi - lo < 2.0 * np.pi - 1e-12
+            if joint == "R" and restricts and not (lo >= -np.pi - 1e-12 and hi <= np.pi + 1e-12):
+                raise InvalidArmError(
+                    f"arm.limits[{i}]: ({lo:g}, {hi:g}) of a revolute joint must lie in "
+                    "[-pi, pi] (angles are wrapped to (-pi, pi]), or span a full turn"
+                )
         if self.angle_convention not in ANGLE_CONVENTIONS:
             raise InvalidArmError(
                 f"arm.angle_convention: {self.angle_convention!r} is not one of {ANGLE_CONVENTIONS}"
@@ -565,15 +573,23 @@ LIMIT_SAMPLES = 2**18
 def _limit_samples(arm: Arm) -> np.ndarray:
     """Configurations over the joint limits for :attr:`Arm.radial_range`: a regular grid of at
     least 8 per joint while that is at most :data:`LIMIT_SAMPLES`; beyond (7 joints and more,
-    where a grid grows exponentially), that many uniform ones (fixed seed) and, in relative
-    angles, the chain as stretched as its limits allow (each joint nearest 0), which reaches
-    the farthest when 0 is inside every limit."""
+    where a grid grows exponentially), that many uniform ones (fixed seed) and the chain as
+    stretched as its limits allow, which reaches the farthest when the limits allow it
+    stretched: revolute joints at 0 in relative angles, at one common angle in absolute ones
+    (the middle of the limits' overlap, if they overlap), prismatic joints at the upper limit
+    and, as another sample, at the lower (a negative extension can reach farther)."""
     per_joint = max(8, round(200_000 ** (1 / arm.dof)))
     if per_joint**arm.dof <= LIMIT_SAMPLES:
         return _limit_grid(arm, per_joint)
     samples = np.random.default_rng(0).uniform(arm.lower, arm.upper, (LIMIT_SAMPLES, arm.dof))
-    if arm.angle_convention == "relative":
-        samples[0] = np.clip(0.0, arm.lower, arm.upper)
+    revolute = arm.is_revolute
+    if arm.angle_convention == "relative" or not revolute.any():
+        stretched = np.zeros(arm.dof)
+    else:
+        lowest, highest = np.max(arm.lower[revolute]), np.min(arm.upper[revolute])
+        stretched = np.full(arm.dof, 0.5 * (lowest + highest) if lowest <= highest else 0.0)
+    for row, extension in enumerate((arm.upper, arm.lower)):
+        samples[row] = np.clip(np.where(revolute, stretched, extension), arm.lower, arm.upper)
     return samples
 
 

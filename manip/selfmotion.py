@@ -69,9 +69,10 @@ grid over the distal joints.
 The gradient
 ------------
 The metric's smooth *ascent objective* ``f(T′)`` has the metric's maximisers: ``det`` for
-Yoshikawa's measure; ``4 det / tr²`` (``= 4κ²/(1 + κ²)²``, increasing in the isotropy index
-``κ``, smooth where ``κ`` has a kink at ``κ = 1``) for the isotropy index, and its negative for
-the condition number (a larger condition number is a smaller ``κ``); for ``σ_min``
+Yoshikawa's measure; ``4 det / tr²`` (``= 4ι²/(1 + ι²)²``, increasing in the isotropy index
+``ι = σ_min/σ_max``, smooth where ``ι`` has a kink at ``ι = 1``) for the isotropy index, and
+its negative for the condition number (``1/ι``: a larger condition number is a smaller ``ι``,
+so its largest value over the self-motion is the least isotropic configuration); for ``σ_min``
 ``tr/2 − √(((a − c)/2)² + b² + ε²)``, ``ε = 10⁻⁵ tr``, ``λ_min`` with its kink at isotropic
 configurations rounded off. With ``W = ∂f/∂T′`` (symmetric, ``df = tr(W dT′)``) and, for
 ``k ≥ 3``, ``∂t′ⱼ/∂qₖ = P t′_{max(j, k)}`` (eq. 1), ``∂lⱼ/∂qₖ = [j ≥ k] P lⱼ``,
@@ -172,7 +173,8 @@ class SelfMotionResult:
     Attributes:
         q: ``(K, n)`` configurations in the arm's coordinates (NaN where unreachable).
         values: ``(K,)`` the metric there (NaN where unreachable).
-        sampled: ``(K,)`` the best value among the samples alone, before the ascent.
+        sampled: ``(K,)`` the best value among the starts before the ascent: the samples,
+            and for points that too few samples reach the samples moved onto them.
         converged: ``(K,)`` whether the ascent of the point's best start converged (its step
             fell below ``1e-7`` rad) within ``refine_steps``.
     """
@@ -273,9 +275,10 @@ def check_chain(arm: Arm) -> None:
 class _Distal:
     """The distal chain of a batch of samples in the frame of link 2 (eqs. 1, 3).
 
-    ``tx, ty: (..., n − 1)`` the tails ``t′₂ … t′ₙ`` (relative) or the links ``l′₂ … l′ₙ``
-    (absolute) — the vectors whose outer products make ``S``; ``vx, vy, length`` the rigid
-    link ``v = t′₂``; ``sxx, sxy, syy`` the entries of ``S``.
+    ``tails_x, tails_y: (..., n − 1)`` the tails ``t′₂ … t′ₙ`` and ``links_x, links_y`` the
+    links ``l′₂ … l′ₙ`` (relative angles make ``S`` of the tails' outer products, absolute ones
+    of the links'); ``vx, vy, length`` the rigid link ``v = t′₂``; ``sxx, sxy, syy`` the
+    entries of ``S``.
     """
 
     tails_x: np.ndarray
@@ -501,7 +504,6 @@ def chart_gradient(
         ]
     dq2 = np.where(at_base[..., None], 0.0, dq2)  # at the base: see below
     ptk_x, ptk_y = -ty[..., 1:], tx[..., 1:]  # P t′ₖ, with P z = (−z_y, z_x)
-    wu_x, wu_y = w_xx[..., 0] * ux + w_xy[..., 0] * uy, w_xy[..., 0] * ux + w_yy[..., 0] * uy
     if arm.angle_convention == "relative":
         yx = w_xx * tx + w_xy * ty  # W t′ⱼ, j = 2 … n
         yy = w_xy * tx + w_yy * ty
@@ -523,6 +525,7 @@ def chart_gradient(
         lx, ly = distal.links_x, distal.links_y
         own = -(w_xx * lx + w_xy * ly) * ly + (w_xy * lx + w_yy * ly) * lx  # W lⱼ · P lⱼ
         suffix = np.cumsum(own[..., ::-1], axis=-1)[..., ::-1][..., 1:]
+        wu_x, wu_y = w_xx[..., 0] * ux + w_xy[..., 0] * uy, w_xy[..., 0] * ux + w_yy[..., 0] * uy
         wu_pu = -wu_x * uy + wu_y * ux  # W u · P u
         # At the base u = −v, so ∂u/∂qₖ = −P t′ₖ along the lengths that keep ℓ = a₁.
         base_term = wu_x[..., None] * ptk_x + wu_y[..., None] * ptk_y
@@ -873,8 +876,17 @@ def _repair(
     wanted = 0.5 * (low + high)  # (m,)
     sample_lengths = _distal(arm, samples).length  # (S,)
     nearest = min(REPAIR_SAMPLES, samples.shape[0])
-    chosen = np.argpartition(np.abs(sample_lengths[None, :] - wanted[:, None]), nearest - 1, axis=1)
-    chosen = chosen[:, :nearest]
+    # The `nearest` samples nearest in length to ℓ* are contiguous in length order, within
+    # `nearest` places of where ℓ* would be inserted: a (m, 2 R) window of the sorted lengths,
+    # not a (m, S) table of distances (gigabytes at a budget of 10⁶ samples).
+    order = np.argsort(sample_lengths)
+    sorted_lengths = sample_lengths[order]
+    width = min(2 * nearest, samples.shape[0])
+    start = np.clip(np.searchsorted(sorted_lengths, wanted) - nearest, 0, samples.shape[0] - width)
+    window = start[:, None] + np.arange(width)  # (m, W) places in length order
+    distance = np.abs(sorted_lengths[window] - wanted[:, None])
+    closest = np.argpartition(distance, nearest - 1, axis=1)[:, :nearest]
+    chosen = order[np.take_along_axis(window, closest, axis=1)]  # (m, R) sample indices
     moved = samples[chosen]  # (m, R, n − 2)
     # A sample too short is first moved towards the stretched chain (samples[0], the longest):
     # along that segment ℓ passes ℓ*, found by bisection; Newton's method (eq. 6) finishes.

@@ -456,7 +456,7 @@ def exhaustive_self_motion_task_grid(
             f"self-motion grid: needs a redundant chain of revolute joints, not {arm.joints!r}"
         )
     if samples < 1:
-        raise ManipError(f"grid.joint_resolution: {samples} must be >= 1")
+        raise ManipError(f"samples: {samples} must be >= 1")
     metric_of = metric_function(metric)
     x_axis, y_axis = square_axes(arm, resolution)
     points = np.empty((y_axis.size, x_axis.size, 2))  # (ny, nx, 2)

@@ -21,9 +21,10 @@ reduces it to the workspace's global indices (:func:`manip.workspace.global_indi
 global conditioning index, the reachable area and its well-conditioned share). Where the
 workspace is covered by more configurations than one per point (the self-motion of a
 redundant arm, the joint-space samples of a cell), that configuration is the one with the
-best value of the job's metric, so for ``metric=isotropy`` the indices are of the best
-conditioning reachable at each point, and for another metric of the configuration that is
-best for it.
+largest value of the job's metric, so for ``metric=isotropy`` the indices are of the best
+conditioning reachable at each point, for Yoshikawa's measure and ``σ_min`` of the
+configuration that is best for it, and for ``metric=condition`` (the largest condition number,
+as the heat map shows it) of the worst conditioned one.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ import numpy as np
 
 from manip.ellipses import Ellipses, manipulability_ellipses
 from manip.metrics import singular_values
+from manip.selfmotion import turns_freely
 from manip.workspace import (
     Extremum,
     GlobalIndices,
@@ -112,7 +114,9 @@ def compute(
         if grid.search is None:
             method, budget = "closed_form_ik", f"1 IK solution per point (elbow {spec.grid.elbow})"
         else:
-            method, budget = "self_motion_search", f"per point: {grid.search.budget.describe()}"
+            # Where the arm turns as a whole the search ran once per radius of the grid.
+            where = "per radius" if turns_freely(arm) else "per point"
+            method, budget = "self_motion_search", f"{where}: {grid.search.budget.describe()}"
     else:
         joint_samples = joint_space_grid(
             arm, metric, spec.grid.joint_resolution, with_isotropy=True

@@ -248,6 +248,9 @@ def test_radial_range_matches_closed_form_and_bounds_sampled_radii(arm, expected
         {"joints": "RP", "lengths": (0.0, 0.0), "limits": ((-PI, PI), (0.0, np.inf))},
         {"joints": "RR", "lengths": (1.0, 1.0), "limits": ((-PI, PI),)},
         {"joints": "RR", "lengths": (1.0, 1.0), "angle_convention": "degrees"},
+        # revolute values are wrapped to (−π, π]: (2, 4) would silently lose (π, 4]
+        {"joints": "RR", "lengths": (1.0, 1.0), "limits": ((-PI, PI), (2.0, 4.0))},
+        {"joints": "RR", "lengths": (1.0, 1.0), "limits": ((-3.5, 0.0), (-PI, PI))},
     ],
 )
 def test_invalid_arm_descriptions_raise_invalid_arm_error(kwargs):
@@ -424,3 +427,17 @@ def test_radial_range_of_a_long_chain_with_limits_is_not_exponential_in_the_join
     assert arm.radial_range is arm.radial_range  # computed once
     long = Arm("R" * 24, (1.0,) * 24, limits=((0.1, 1.0),) * 24)
     assert 0.0 < long.reach < 24.0
+    # In absolute angles the stretched chain is every link at one angle inside every limit.
+    absolute = Arm(
+        "R" * 8, (1.0,) * 8, limits=((-1.0, 1.0),) + ((-PI, PI),) * 7, angle_convention="absolute"
+    )
+    assert absolute.reach == pytest.approx(8.0, abs=1e-12)
+    bent = Arm("R" * 8, (1.0,) * 8, limits=((0.5, 1.0),) + ((-PI, -0.5),) + ((-PI, PI),) * 6)
+    assert bent.reach < 8.0  # relative: joint 2 cannot be straight
+    # Prismatic joints: at their upper limit (the chain is longest there).
+    slides = Arm("RP" * 4, (1.0,) * 8, limits=((-PI, PI), (0.0, 2.0)) * 4)
+    assert slides.reach == pytest.approx(16.0, abs=1e-12)
+    absolute_slides = Arm(
+        "RP" * 4, (1.0,) * 8, limits=((-1.0, 1.0), (0.0, 2.0)) * 4, angle_convention="absolute"
+    )
+    assert absolute_slides.reach == pytest.approx(16.0, abs=1e-12)

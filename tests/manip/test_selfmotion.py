@@ -8,8 +8,9 @@ differences of that.
 import numpy as np
 import pytest
 
-from manip.arm import Arm
+from manip.arm import Arm, wrap_angle
 from manip.errors import ManipError
+from manip.metrics import metric_function
 from manip.selfmotion import (
     SelfMotionBudget,
     _configuration,
@@ -20,6 +21,7 @@ from manip.selfmotion import (
     distal_samples,
     halton,
 )
+from manip.workspace import self_motion_task_grid
 
 PI = np.pi
 METRICS = ["isotropy", "yoshikawa", "condition", "sigma_min"]
@@ -254,3 +256,71 @@ def test_the_budget_names_its_keys():
         best_over_self_motion(Arm("RRR", (0.0, 1.0, 1.0)), "isotropy", np.zeros((1, 2)))
     with pytest.raises(ManipError, match=r"needs a redundant chain of revolute joints"):
         best_over_self_motion(Arm("RR", (1.0, 1.0)), "isotropy", np.zeros((1, 2)))
+
+
+def brute_force_rrr(arm, metric, points, reduce, samples=20_000):
+    """The best metric over an RRR arm's self-motion by brute force: the last link's absolute
+    angle on a dense grid, the wrist ``p − a₃ e^{iφ₃}`` reached by the RR arm ``(a₁, a₂)`` on
+    both branches, the configurations outside the limits dropped. ``(K,)``, NaN where none."""
+    a1, a2, a3 = arm.lengths
+    rr = Arm("RR", (a1, a2), angle_convention="absolute")
+    phi = np.linspace(-PI, PI, samples, endpoint=False)  # (S,)
+    wrist = points[:, None, :] - a3 * np.stack([np.cos(phi), np.sin(phi)], -1)  # (K, S, 2)
+    metric_of = metric_function(metric)
+    best = np.full(points.shape[0], np.nan)
+    for elbow in ("up", "down"):
+        theta, reachable = rr.inverse_kinematics(wrist, elbow=elbow)  # absolute link angles
+        absolute = np.concatenate(
+            [theta, np.broadcast_to(phi[None, :, None], (*wrist.shape[:-1], 1))], -1
+        )
+        q = (
+            absolute
+            if arm.angle_convention == "absolute"
+            else arm.from_relative(
+                Arm("RRR", arm.lengths, angle_convention="absolute").to_relative(absolute)
+            )
+        )
+        q = wrap_angle(q)
+        reachable &= arm.within_limits(q)
+        values = np.where(reachable, metric_of(arm.jacobian(q)), np.nan)
+        reduced = np.nanmax(values, axis=1) if reduce == "max" else np.nanmin(values, axis=1)
+        best = np.fmax(best, reduced) if reduce == "max" else np.fmin(best, reduced)
+    return best
+
+
+@pytest.mark.filterwarnings("ignore:All-NaN slice")
+@pytest.mark.parametrize("reduce", ["max", "min"])
+@pytest.mark.parametrize("convention", ["relative", "absolute"])
+def test_the_search_with_limits_matches_brute_force_in_both_conventions(convention, reduce):
+    """Limits in the arm's own coordinates (absolute link angles or relative joint angles),
+    both reductions: the search is at least as good as a dense brute force of the self-motion
+    (to its resolution), keeps the limits and reaches its points."""
+    arm = Arm(
+        "RRR", (1.0, 0.8, 0.6), limits=((-1.0, 2.0), (-2.0, 1.5), (-2.5, 2.5)),
+        angle_convention=convention,
+    )  # fmt: skip
+    rng = np.random.default_rng(7)
+    points = arm.forward_kinematics(rng.uniform(arm.lower, arm.upper, (60, 3)))
+    for metric in ["isotropy", "yoshikawa"]:
+        found = best_over_self_motion(arm, metric, points, reduce=reduce)
+        expected = brute_force_rrr(arm, metric, points, reduce)
+        assert np.isfinite(expected).all() and np.isfinite(found.values).all()
+        sign = 1.0 if reduce == "max" else -1.0
+        assert np.all(sign * found.values >= sign * expected - 1e-5), np.max(
+            sign * (expected - found.values)
+        )
+        assert arm.within_limits(found.q).all()
+        np.testing.assert_allclose(arm.forward_kinematics(found.q), points, atol=1e-12)
+
+
+def test_the_map_per_radius_equals_a_search_at_every_node():
+    """Where the arm turns as a whole the grid searches once per radius and turns the answer
+    to each node's bearing; a search at every node, without that, finds the same values."""
+    arm = Arm("RRRR", (1.0, 0.7, 0.9, 0.5))
+    grid = self_motion_task_grid(arm, "yoshikawa", 17)
+    reached = grid.reachable
+    per_node = best_over_self_motion(arm, "yoshikawa", grid.points[reached])
+    np.testing.assert_allclose(grid.values[reached], per_node.values, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(
+        arm.forward_kinematics(grid.q[reached]), grid.points[reached], atol=1e-9
+    )

@@ -95,7 +95,19 @@ BAD_VALUES = [
         "controller.constraint:",
     ),
     (["task=tracking", "sim.rollouts=100000000"], "sim.rollouts: the job needs an estimated"),
-    (["arm=rrr", "grid.resolution=10000"], "grid.resolution: the job needs an estimated"),
+    (
+        # 10 links, q1 limited (a search at every node): ~120 GiB, beyond any machine this
+        # runs on, so the refusal, not a job, is what the test meets
+        [
+            "arm=rrr",
+            "arm.name=r10",
+            "arm.joints=RRRRRRRRRR",
+            "arm.lengths=[1,1,1,1,1,1,1,1,1,1]",
+            "arm.limits=[[-1,1],null,null,null,null,null,null,null,null,null]",
+            "grid.resolution=10000",
+        ],
+        "grid.resolution: the job needs an estimated",
+    ),
     (["task=tracking", "recording.decimation=0"], "recording.decimation:"),
     (
         ["task=tracking", "arm=rrr", "controller=nullspace", "controller.objective=joint_limits"],

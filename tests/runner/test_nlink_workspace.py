@@ -32,7 +32,7 @@ def test_an_rrrr_job_maps_the_search_and_says_how(run_job):
     assert row["map_method"] == "self_motion_search"
     assert (
         row["map_budget"]
-        == "per point: 2048 halton samples x 2 branches, 8 starts x 150 ascent steps"
+        == "per radius: 2048 halton samples x 2 branches, 8 starts x 150 ascent steps"
     )
     assert (
         row["grid.samples"] == 2048 and row["grid.starts"] == 8 and row["grid.refine_steps"] == 150
@@ -67,11 +67,24 @@ def test_the_budget_keys_change_the_map_and_are_recorded(run_job):
     default, _ = run_job(*chain(5, "metric=yoshikawa", "grid.resolution=21"))
     small, default = small.iloc[0], default.iloc[0]
     assert (
-        small["map_budget"] == "per point: 8 halton samples x 2 branches, 1 starts x 0 ascent steps"
+        small["map_budget"]
+        == "per radius: 8 halton samples x 2 branches, 1 starts x 0 ascent steps"
     )
     assert small["grid.samples"] == 8 and small["map_converged"] == 0.0
     assert small["mean"] < default["mean"] - 0.1  # the samples alone, eight of them
     assert small["points"] == default["points"]  # the same reachable nodes
+
+
+def test_a_limit_on_q1_makes_the_search_per_point(run_job):
+    """A limit on q₁ stops the arm turning as a whole: a search at every node, said so, and
+    every configuration inside the limit."""
+    summary, out = run_job(
+        *chain(4, "grid.resolution=15", "grid.samples=64", "arm.limits=[[-1.0,1.0],null,null,null]")
+    )
+    row = summary.iloc[0]
+    assert row["map_budget"].startswith("per point: 64 halton samples")
+    grid = pd.read_parquet(out / "grid.parquet")
+    assert grid["q1"].between(-1.0 - 1e-9, 1.0 + 1e-9).all()
 
 
 def test_a_24_link_arm_runs(run_job):
