@@ -84,7 +84,7 @@ def test_a_limit_on_q1_makes_the_search_per_point(run_job):
     row = summary.iloc[0]
     assert row["map_budget"].startswith("per point: 64 halton samples")
     grid = pd.read_parquet(out / "grid.parquet")
-    assert grid["q1"].between(-1.0 - 1e-9, 1.0 + 1e-9).all()
+    assert grid["q1"].between(-1.0 - 1e-8, 1.0 + 1e-8).all()  # Arm.within_limits: 2e-9
 
 
 def test_a_24_link_arm_runs(run_job):
