@@ -7,6 +7,7 @@ differences of that.
 
 import numpy as np
 import pytest
+from svd_reference import svd_metric
 
 from manip.arm import Arm, wrap_angle
 from manip.errors import ManipError
@@ -97,18 +98,6 @@ def svd_objective(arm, metric, d, branch, points, reduce="max"):
         "sigma_min": trace / 2 - np.sqrt(((a - c) / 2) ** 2 + b**2 + (1e-5 * trace) ** 2),
     }[metric]
     return objective if reduce == "max" else -objective
-
-
-def svd_metric(jacobian, metric):
-    sigma = np.linalg.svd(jacobian, compute_uv=False)
-    big, small = sigma[..., 0], sigma[..., -1]
-    with np.errstate(divide="ignore"):
-        return {
-            "isotropy": small / big,
-            "yoshikawa": big * small,
-            "condition": big / small,
-            "sigma_min": small,
-        }[metric]
 
 
 @pytest.mark.parametrize("convention", ["relative", "absolute"])

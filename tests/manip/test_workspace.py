@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from svd_reference import svd_metric
 
 from manip.arm import Arm, rp_arm, rr_arm, rrr_arm, wrap_angle
 from manip.ellipses import ellipse_orientation, manipulability_ellipses
@@ -63,19 +64,6 @@ def resolution_bracket(metric, resolution, absolute=False):
 
 
 # ---------------------------------------------------------------------- task-space grid
-def svd_metric(jacobian, metric):
-    """The four metrics from numpy's SVD: the reference for the grids' closed forms."""
-    sigma = np.linalg.svd(jacobian, compute_uv=False)
-    big, small = sigma[..., 0], sigma[..., -1]
-    with np.errstate(divide="ignore"):
-        return {
-            "isotropy": small / big,
-            "yoshikawa": big * small,
-            "condition": big / small,
-            "sigma_min": small,
-        }[metric]
-
-
 @pytest.mark.parametrize("metric", ["isotropy", "yoshikawa", "condition", "sigma_min"])
 @pytest.mark.parametrize("convention", ["relative", "absolute"])
 @pytest.mark.parametrize("elbow", ["up", "down"])
