@@ -129,6 +129,38 @@ class Controller:
 
 
 @dataclass(frozen=True)
+class _PrimaryTask:
+    """The end-effector task of a redundancy controller and its null space, ``v = ẋ_d + K e``:
+
+    ``qdot = J⁺ v`` (damped where ``σ_min < singular_tolerance``) ``(R, n)``; ``regular: (R,)``
+    where it is not; ``jacobian`` ``J`` where regular, else a full-rank stand-in, since
+    ``N = I − J⁺J`` is undefined at a singularity and the secondary motion is skipped there;
+    ``projector`` ``N`` of that ``(R, n, n)``; ``x`` the end effector and ``sigma_min`` of ``J``.
+    """
+
+    x: np.ndarray
+    qdot: np.ndarray
+    sigma_min: np.ndarray
+    regular: np.ndarray
+    jacobian: np.ndarray
+    projector: np.ndarray
+
+
+def _primary_task(
+    controller: Controller, arm: Arm, q: np.ndarray, reference: Reference
+) -> _PrimaryTask:
+    jacobian = arm.jacobian(q)  # (R, 2, n)
+    x = end_effector(arm, q, jacobian)
+    qdot, sigma_min = _damped_where_singular(
+        jacobian, controller.task_velocity(arm, q, reference, x), controller.singular_tolerance
+    )
+    regular = sigma_min >= controller.singular_tolerance
+    safe_jacobian = np.where(regular[:, None, None], jacobian, np.eye(2, arm.dof))
+    projector = null_space_projector(safe_jacobian)  # (R, n, n)
+    return _PrimaryTask(x, qdot, sigma_min, regular, safe_jacobian, projector)
+
+
+@dataclass(frozen=True)
 class JointSpace(Controller):
     """``q̇ = q̇_d + K (q_d − q)``; revolute errors are wrapped to ``(-π, π]``."""
 
@@ -250,22 +282,15 @@ class NullSpace(Controller):
         return JointCentring(self.weights).value(None, q)  # type: ignore[arg-type]
 
     def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
-        jacobian = arm.jacobian(q)  # (R, 2, n)
-        x = end_effector(arm, q, jacobian)
-        task, sigma_min = _damped_where_singular(
-            jacobian, self.task_velocity(arm, q, reference, x), self.singular_tolerance
-        )
-        # Where J is singular N = I − J⁺J is undefined; skip the secondary task there.
-        regular = sigma_min >= self.singular_tolerance
-        safe_jacobian = np.where(regular[:, None, None], jacobian, np.eye(2, arm.dof))
-        projector = null_space_projector(safe_jacobian)  # (R, n, n)
-        gradient = self._objective.gradient(arm, q, safe_jacobian)  # (R, n)
+        task = _primary_task(self, arm, q, reference)
+        gradient = self._objective.gradient(arm, q, task.jacobian)  # (R, n)
         if self._objective.maximise:
             secondary = _per_rollout(self.potential_gain) * gradient
         else:
             secondary = -_per_rollout(self.potential_gain) * gradient
-        secondary = np.einsum("rij,rj->ri", projector, secondary)
-        return Command(task + np.where(regular[:, None], secondary, 0.0), sigma_min, x)
+        secondary = np.einsum("rij,rj->ri", task.projector, secondary)
+        qdot = task.qdot + np.where(task.regular[:, None], secondary, 0.0)
+        return Command(qdot, task.sigma_min, task.x)
 
 
 def _damped_apply(
@@ -312,14 +337,8 @@ class TaskPriority(Controller):
         self.secondary.check(arm)
 
     def command(self, arm: Arm, q: np.ndarray, reference: Reference) -> Command:
-        jacobian = arm.jacobian(q)  # (R, 2, n)
-        x = end_effector(arm, q, jacobian)
-        primary, sigma_min = _damped_where_singular(
-            jacobian, self.task_velocity(arm, q, reference, x), self.singular_tolerance
-        )
-        regular = sigma_min >= self.singular_tolerance
-        safe_jacobian = np.where(regular[:, None, None], jacobian, np.eye(2, arm.dof))
-        projector = null_space_projector(safe_jacobian)  # (R, n, n)
+        task = _primary_task(self, arm, q, reference)
+        primary, projector = task.qdot, task.projector
         secondary_jacobian = self.secondary.jacobian(arm, q)  # (R, m, n)
         error = self.secondary.error(arm, q)  # (R, m)
         velocity = _per_rollout(self.secondary_gain) * error
@@ -330,8 +349,8 @@ class TaskPriority(Controller):
             projected = secondary_jacobian @ projector  # (R, m, n): J₂ N
             residual = velocity - np.einsum("rmn,rn->rm", secondary_jacobian, primary)
             step, _ = _damped_apply(projected, residual, self.singular_tolerance)
-        qdot = primary + np.where(regular[:, None], step, 0.0)
-        return Command(qdot, sigma_min, x, np.linalg.norm(error, axis=-1))
+        qdot = primary + np.where(task.regular[:, None], step, 0.0)
+        return Command(qdot, task.sigma_min, task.x, np.linalg.norm(error, axis=-1))
 
 
 @dataclass(frozen=True)
