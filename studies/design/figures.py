@@ -27,6 +27,7 @@ from studies.design.analysis import (
     sweep_optimum,
     sweep_table,
 )
+from studies.plotting import pyplot
 
 #: What each panel of the indices figure shows: (summary column, closed-form column, title).
 PANELS = (
@@ -36,21 +37,6 @@ PANELS = (
 )
 #: The designs whose isotropy maps are drawn, a2 (a1 = 1).
 MAP_RATIOS = (0.5, 0.7, 0.9, 1.2)
-
-
-def _pyplot():
-    try:
-        import matplotlib
-    except ImportError:  # pragma: no cover - depends on the environment
-        sys.exit(
-            "studies.design.figures: matplotlib is missing; install the `figures` dependency "
-            "group (`uv sync --group figures`), or use --numbers"
-        )
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plt.rcParams.update({"figure.dpi": 110, "font.size": 9, "axes.titlesize": 9})
-    return plt
 
 
 def figure_indices(plt, sweeps: dict[str, Path], out: Path) -> Path:
@@ -126,7 +112,7 @@ def figures(root: Path, out: Path) -> list[Path]:
     sweeps = find_sweeps(root)
     if not sweeps:
         sys.exit(f"studies.design.figures: no design sweep under {root}")
-    plt = _pyplot()
+    plt = pyplot("studies.design.figures")
     out.mkdir(parents=True, exist_ok=True)
     paths = [figure_indices(plt, sweeps, out)]
     if "rr_gci_grid" in sweeps:

@@ -17,23 +17,12 @@ import numpy as np
 import pandas as pd
 
 from runner import results
+from studies.plotting import pyplot
 from studies.redundancy.analysis import METHODS, find_sweep, numbers, sweep_table
 
 
-def _pyplot():
-    try:
-        import matplotlib
-    except ImportError:  # pragma: no cover - depends on the environment
-        sys.exit("studies.redundancy.figures: matplotlib is missing (`uv sync --group figures`)")
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plt.rcParams.update({"figure.dpi": 110, "font.size": 9, "axes.titlesize": 9})
-    return plt
-
-
 def figures(sweep: Path, out: Path) -> list[Path]:
-    plt = _pyplot()
+    plt = pyplot("studies.redundancy.figures")
     out.mkdir(parents=True, exist_ok=True)
     table = sweep_table(sweep)
     methods = [m for m in METHODS if m in set(table["method"])]

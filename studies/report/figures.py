@@ -19,6 +19,7 @@ import numpy as np
 
 from manip.arm import wrap_angle
 from manip.workspace import square_axes
+from studies.plotting import pyplot
 from studies.report.analysis import (
     P3_CONTROLLERS,
     STATUS_COLORS,
@@ -32,21 +33,6 @@ from studies.report.analysis import (
     report_jobs,
     rollout_arrays,
 )
-
-
-def _pyplot():
-    try:
-        import matplotlib
-    except ImportError:  # pragma: no cover - depends on the environment
-        sys.exit(
-            "studies.report.figures: matplotlib is missing; install the `figures` dependency "
-            "group (`uv sync --group figures`), or use --numbers"
-        )
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plt.rcParams.update({"figure.dpi": 110, "font.size": 9, "axes.titlesize": 9})
-    return plt
 
 
 def grid_image(job: ReportJob, metric: str) -> tuple[np.ndarray, tuple[float, float, float, float]]:
@@ -396,7 +382,7 @@ def figure_beyond(plt, jobs: dict[str, ReportJob], out: Path) -> list[Path]:
 
 
 def figures(sweep: Path, out: Path) -> list[Path]:
-    plt = _pyplot()
+    plt = pyplot("studies.report.figures")
     out.mkdir(parents=True, exist_ok=True)
     jobs = report_jobs(sweep)
     written: list[Path] = []
