@@ -117,6 +117,9 @@ from manip.metrics import (
 )
 
 Reduce = Literal["max", "min"]
+#: What runs the ascent: this module's NumPy, or the compiled kernel (:mod:`manip.compiled`).
+Engine = Literal["reference", "compiled"]
+Ascend = Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 #: Points per block of the search: the block's arrays are (starts x block) or
 #: (samples per pass x block); small enough to stay cheap in memory for any grid.
@@ -570,6 +573,7 @@ def best_over_self_motion(
     reduce: Reduce = "max",
     progress: Callable[[int, int], None] | None = None,
     neighbours: np.ndarray | None = None,
+    engine: Engine = "reference",
 ) -> SelfMotionResult:
     """The configuration with the largest (``reduce="max"``) or smallest metric over the
     self-motion of each of ``points: (K, 2)``, by the search of the module docstring.
@@ -579,9 +583,15 @@ def best_over_self_motion(
     (one evaluation per neighbour) and climbs from any that beats its own, until no point
     improves (at most :data:`SPREAD_PASSES` passes). ``progress(done, total)`` is called with
     counts of points after each block of points.
+
+    ``engine="compiled"`` runs the ascent (step 2, and the spread's) on the compiled kernel
+    (:mod:`manip.compiled.selfmotion`: the same algorithm per start, on the machine's cores)
+    where :func:`manip.compiled.selfmotion_plan.supports_self_motion` says one fits, raising
+    :class:`ManipError` where none does; ``"reference"`` (the default) is this module's NumPy.
     """
     check_chain(arm)
     ascent_weights(metric)  # an unknown metric, or one the search cannot climb: before any work
+    ascend = _ascender(arm, metric, engine)
     budget = SelfMotionBudget() if budget is None else budget
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     count = points.shape[0]
@@ -597,7 +607,7 @@ def best_over_self_motion(
     per_block = block_points(arm.dof)
     for start in range(0, count, per_block):
         block = slice(start, min(start + per_block, count))
-        found = _search_block(arm, metric, points[block], samples, budget, reduce)
+        found = _search_block(arm, metric, points[block], samples, budget, reduce, ascend)
         score[block], d[block], branch[block], sampled[block], converged[block] = found
         if progress is not None:
             progress(block.stop, count)
@@ -613,6 +623,7 @@ def best_over_self_motion(
             d,
             branch,
             converged,
+            ascend,
         )
     reached = score > -np.inf
     q, _ = _configuration(arm, d, branch, points)
@@ -624,6 +635,20 @@ def best_over_self_motion(
         np.where(reached, sign * sampled, np.nan),
         reached & converged,
     )
+
+
+def _ascender(arm: Arm, metric: str, engine: Engine) -> Ascend:
+    """The ascent that ``engine`` runs: :func:`_ascend` or the compiled kernel's."""
+    if engine == "reference":
+        return _ascend
+    from manip.compiled import selfmotion_plan
+
+    if engine != "compiled" or not selfmotion_plan.supports_self_motion(arm, metric):
+        raise ManipError(
+            f"grid.engine: {engine!r} has no compiled ascent for metric {metric!r} on this arm "
+            "(the built-in metrics, limits in relative angles only); allowed: reference"
+        )
+    return selfmotion_plan.ascend
 
 
 def block_points(dof: int) -> int:
@@ -644,6 +669,7 @@ def _spread(
     d: np.ndarray,
     branch: np.ndarray,
     converged: np.ndarray,
+    ascend: Ascend,
 ) -> None:
     """Each point's neighbours' configurations as starts, climbed from where they beat the
     point's own; in place, pass after pass while some point improves."""
@@ -671,7 +697,7 @@ def _spread(
         for first in range(0, rows.size, per_block):  # blocks of the improved points
             block = slice(first, first + per_block)
             which = rows[block]
-            new_score, new_d, new_converged = _ascend(
+            new_score, new_d, new_converged = ascend(
                 arm,
                 metric,
                 reduce,
@@ -692,6 +718,7 @@ def _search_block(
     samples: np.ndarray,
     budget: SelfMotionBudget,
     reduce: Reduce,
+    ascend: Ascend,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The search on one block of points: the best start's score, distal joints and branch,
     the best sample's score and whether the best start converged, of each point."""
@@ -728,7 +755,7 @@ def _search_block(
         _repair(arm, metric, points, samples, reduce, missed, best_score, d, branch)
     sampled = best_score.max(axis=0)
     # 2. Ascent from every start at once: rows (starts * count,).
-    score, d, converged = _ascend(
+    score, d, converged = ascend(
         arm,
         metric,
         reduce,
@@ -785,7 +812,7 @@ def _ascend(
         rows = np.flatnonzero(~converged)
         if rows.size == 0:
             break
-        direction = np.einsum("rij,rj->ri", inverse_hessian[rows], gradient[rows])
+        direction = np.sum(inverse_hessian[rows] * gradient[rows][:, None, :], axis=-1)
         slope = np.sum(direction * gradient[rows], axis=-1)
         usable = np.isfinite(slope) & (slope > 0.0)
         converged[rows[~usable & fresh[rows]]] = True  # a flat or undefined gradient
@@ -830,7 +857,7 @@ def _ascend(
         u_rows, s_u, y_u = taken[update], s_step[update], y_change[update]
         rho = 1.0 / curvature[update]
         h = inverse_hessian[u_rows]
-        hy = np.einsum("rij,rj->ri", h, y_u)
+        hy = np.sum(h * y_u[:, None, :], axis=-1)
         yhy = np.sum(y_u * hy, axis=-1)
         inverse_hessian[u_rows] = (
             h

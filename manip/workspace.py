@@ -33,7 +33,13 @@ from manip.metrics import (
     metric_of_invariants,
     snapped_determinant,
 )
-from manip.selfmotion import SelfMotionBudget, best_over_self_motion, check_chain, turns_freely
+from manip.selfmotion import (
+    Engine,
+    SelfMotionBudget,
+    best_over_self_motion,
+    check_chain,
+    turns_freely,
+)
 
 
 @dataclass(frozen=True)
@@ -313,6 +319,58 @@ def _rr_block(
         np.minimum(isotropy_out, 1.0, out=isotropy_out)
 
 
+@dataclass(frozen=True)
+class _SearchTargets:
+    """The nodes of a grid that the self-motion search maps: ``candidates`` (flat node indices
+    within the reach annulus) at ``px, py``; the points searched, ``targets: (K, 2)`` (one per
+    distinct radius where the arm turns freely, ``inverse`` mapping each candidate to its
+    radius; else the candidates themselves) and their ``neighbours``."""
+
+    candidates: np.ndarray
+    px: np.ndarray
+    py: np.ndarray
+    rotational: bool
+    targets: np.ndarray
+    inverse: np.ndarray | None
+    neighbours: np.ndarray
+
+
+def _search_targets(arm: Arm, x_axis: np.ndarray, y_axis: np.ndarray) -> _SearchTargets:
+    nx, ny = x_axis.size, y_axis.size
+    lengths = np.asarray(arm.lengths)
+    total = float(lengths.sum())
+    inner = max(0.0, 2.0 * float(lengths.max()) - total)  # any limits only shrink the annulus
+    r_sq = x_axis[None, :] ** 2 + y_axis[:, None] ** 2  # (ny, nx)
+    slack = 1e-9 * total
+    candidates = np.flatnonzero(
+        (r_sq <= (total + slack) ** 2) & (r_sq >= max(inner - slack, 0.0) ** 2)
+    )
+    rows, columns = np.divmod(candidates, nx)
+    px, py = x_axis[columns], y_axis[rows]
+    rotational = turns_freely(arm)
+    inverse = None
+    if rotational:
+        # The node's offset from the centre in half-steps: (2i − (n − 1)) is an integer, so
+        # nodes at one radius share one key exactly. Keys are sorted: the next radius out
+        # and in are each radius's neighbours.
+        key = (2 * columns - (nx - 1)) ** 2 + (2 * rows - (ny - 1)) ** 2
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        targets = np.stack([np.hypot(px[first], py[first]), np.zeros(first.size)], axis=-1)
+        order = np.arange(first.size)
+        neighbours = np.stack([order - 1, np.where(order + 1 < first.size, order + 1, -1)], -1)
+    else:
+        targets = np.stack([px, py], axis=-1)
+        neighbours = _grid_neighbours(candidates, nx, ny)
+    return _SearchTargets(candidates, px, py, rotational, targets, inverse, neighbours)
+
+
+def self_motion_search_points(arm: Arm, resolution: int) -> int:
+    """How many points :func:`self_motion_task_grid` searches at ``resolution``: the distinct
+    radii of the grid's reachable nodes where the arm turns freely, else the nodes."""
+    x_axis, y_axis = square_axes(arm, resolution)
+    return int(_search_targets(arm, x_axis, y_axis).targets.shape[0])
+
+
 def self_motion_task_grid(
     arm: Arm,
     metric: str,
@@ -322,6 +380,7 @@ def self_motion_task_grid(
     progress: Callable[[int, int], None] | None = None,
     *,
     with_isotropy: bool = False,
+    engine: Engine = "reference",
 ) -> TaskGrid:
     """The best (``reduce="max"``) or worst value over the self-motion at every task point.
 
@@ -339,42 +398,26 @@ def self_motion_task_grid(
     best value is a function of the radius: the search runs once per distinct radius of the
     grid's nodes (about an eighth of them, by the grid's own symmetry) and each node gets its
     radius's configuration turned to its bearing.
+
+    ``engine``: what runs the ascent (:func:`manip.selfmotion.best_over_self_motion`).
     """
     check_chain(arm)
     metric_function(metric)  # an unknown name fails here, before any work
     budget = SelfMotionBudget() if budget is None else budget
     x_axis, y_axis = square_axes(arm, resolution)
     nx, ny = x_axis.size, y_axis.size
-    lengths = np.asarray(arm.lengths)
-    total = float(lengths.sum())
-    inner = max(0.0, 2.0 * float(lengths.max()) - total)  # any limits only shrink the annulus
-    r_sq = x_axis[None, :] ** 2 + y_axis[:, None] ** 2  # (ny, nx)
-    slack = 1e-9 * total
-    candidates = np.flatnonzero(
-        (r_sq <= (total + slack) ** 2) & (r_sq >= max(inner - slack, 0.0) ** 2)
-    )
-    rows, columns = np.divmod(candidates, nx)
-    px, py = x_axis[columns], y_axis[rows]
-    rotational = turns_freely(arm)
-    if rotational:
-        # The node's offset from the centre in half-steps: (2i − (n − 1)) is an integer, so
-        # nodes at one radius share one key exactly. Keys are sorted: the next radius out
-        # and in are each radius's neighbours.
-        key = (2 * columns - (nx - 1)) ** 2 + (2 * rows - (ny - 1)) ** 2
-        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-        targets = np.stack([np.hypot(px[first], py[first]), np.zeros(first.size)], axis=-1)
-        order = np.arange(first.size)
-        neighbours = np.stack([order - 1, np.where(order + 1 < first.size, order + 1, -1)], -1)
-    else:
-        targets = np.stack([px, py], axis=-1)
-        neighbours = _grid_neighbours(candidates, nx, ny)
+    search = _search_targets(arm, x_axis, y_axis)
+    candidates, px, py, targets = search.candidates, search.px, search.py, search.targets
+    rotational, inverse, neighbours = search.rotational, search.inverse, search.neighbours
     report = None
     if progress is not None:  # in grid nodes, whether the search runs per node or per radius
 
         def report(done: int, total: int) -> None:
             progress(round(done / total * candidates.size), candidates.size)
 
-    found = best_over_self_motion(arm, metric, targets, budget, reduce, report, neighbours)
+    found = best_over_self_motion(
+        arm, metric, targets, budget, reduce, report, neighbours, engine=engine
+    )
     q_found, sampled, converged = found.q, found.sampled, found.converged
     if rotational:
         q_relative = arm.to_relative(q_found)[inverse]

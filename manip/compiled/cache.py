@@ -21,7 +21,7 @@ from pathlib import Path
 from types import ModuleType
 
 #: The modules whose functions are compiled, in the order they import each other.
-KERNEL_MODULES = ("plan", "layout", "chain", "linalg3", "laws", "engine")
+KERNEL_MODULES = ("plan", "layout", "chain", "linalg3", "laws", "engine", "selfmotion")
 _PACKAGE = Path(__file__).resolve().parent
 
 
@@ -36,6 +36,22 @@ def cache_directory(numba_version: str) -> Path:
 
 def load_engine() -> ModuleType:
     """:mod:`manip.compiled.engine`, importing numba (once) with the cache folder set first."""
+    _configure_numba()
+    from manip.compiled import engine
+
+    return engine
+
+
+def load_selfmotion() -> ModuleType:
+    """:mod:`manip.compiled.selfmotion` (the self-motion search's ascent), as
+    :func:`load_engine`: in the same cache folder."""
+    _configure_numba()
+    from manip.compiled import selfmotion
+
+    return selfmotion
+
+
+def _configure_numba() -> None:
     import numba
 
     if not os.environ.get("NUMBA_CACHE_DIR"):
@@ -44,9 +60,6 @@ def load_engine() -> ModuleType:
         # modules are imported below; its config, not the environment, since numba is loaded.
         numba.config.CACHE_DIR = str(directory)
     _load_numba_registries()
-    from manip.compiled import engine
-
-    return engine
 
 
 def _load_numba_registries() -> None:
