@@ -87,6 +87,8 @@ class GridSpec:
     orientation: float | None = None
     orientation_samples: int = 72
     pose_samples: int = 32
+    #: ``grid.engine``: what runs the self-motion search's ascent (auto, reference, compiled)
+    engine: str = "auto"
 
 
 @dataclass(frozen=True)

@@ -24,10 +24,12 @@ class Integrator(Enum):
 
 
 class Engine(Enum):
-    """How a tracking job is simulated (``sim.engine``): ``compiled`` kernels
-    (:mod:`manip.compiled`), the NumPy ``reference`` (:mod:`manip.simulation`), or ``auto``:
-    compiled where a kernel fits the controller and integrator and the job is long enough to
-    gain from it (:func:`runner.tasks.tracking_compiled.resolved_engine`), else the reference."""
+    """How a tracking job is simulated (``sim.engine``) or a workspace job's self-motion search
+    climbs (``grid.engine``): ``compiled`` kernels (:mod:`manip.compiled`), the NumPy
+    ``reference`` (:mod:`manip.simulation`, :mod:`manip.selfmotion`), or ``auto``: compiled
+    where a kernel fits and the job is large enough to gain from it
+    (:func:`runner.tasks.tracking_compiled.resolved_engine`,
+    :func:`runner.tasks.workspace.resolved_grid_engine`), else the reference."""
 
     auto = "auto"
     compiled = "compiled"

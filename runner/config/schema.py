@@ -72,6 +72,11 @@ class GridConfig:
     starts: int = 8
     #: ... for at most this many steps each (0: the best sample is the answer)
     refine_steps: int = 150
+    #: the self-motion search's ascent: auto: the compiled kernel (manip.compiled) where one
+    #: fits the metric and the arm and the search is large enough to gain from it, else the
+    #: NumPy library; reference: the NumPy library; compiled: the kernel, or an error where
+    #: none fits
+    engine: Engine = Engine.auto
     #: points per axis of the sparser ellipse grid
     ellipse_resolution: int = 9
     #: ellipse drawing scale (the report drew them at 1:15)

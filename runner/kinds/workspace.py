@@ -13,6 +13,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from manip.arm import Arm
+from manip.compiled.selfmotion_plan import KERNEL_METRICS, supports_self_motion
 from manip.metrics import METRICS
 from manip.selfmotion import SelfMotionBudget, turns_freely
 from runner.build import build_arm, build_metric, build_task_space, frozen_config_columns
@@ -62,6 +63,7 @@ class WorkspaceTask(TaskKind):
         if pose and arm.dof >= 3:  # before the search of characteristic_length=auto
             check_pose_workspace(arm, metric)
         task_space = build_task_space(cfg, arm)
+        check_grid_engine(grid.engine, arm, metric, pose=pose)
         return WorkspaceSpec(
             arm=arm,
             metric=metric,
@@ -221,6 +223,22 @@ def build_grid(grid_cfg: DictConfig, *, pose: bool = False) -> GridSpec:
         orientation=orientation,
         orientation_samples=int(grid.orientation_samples),
         pose_samples=int(grid.pose_samples),
+        engine=grid.engine.value,
+    )
+
+
+def check_grid_engine(engine: str, arm: Arm, metric: str, *, pose: bool) -> None:
+    """``grid.engine=compiled`` needs a job whose map is the self-motion search and a kernel
+    that fits its arm and metric (:func:`manip.compiled.selfmotion_plan.supports_self_motion`)."""
+    if engine != "compiled":
+        return
+    searched = not pose and arm.dof >= 3 and arm.joints == "R" * arm.dof
+    require(
+        searched and supports_self_motion(arm, metric),
+        f"grid.engine: compiled has a kernel for the self-motion search of redundant revolute "
+        f"arms only (task_space=position, metrics {', '.join(KERNEL_METRICS)}, no limits in "
+        f"absolute angles), not arm {arm.joints} with metric {metric}; allowed: auto or "
+        "reference",
     )
 
 
