@@ -10,7 +10,8 @@ into ``summary.parquet`` and ``grid.parquet``, :mod:`runner.writers.workspace_vi
 - ``task_grid_best_over_self_motion`` (``self_motion_search``): the same grid, each point with
   the largest value found over the arm's self-motion (redundant chains of revolute joints):
   ``grid.samples`` Halton samples of the distal joints, the ``grid.starts`` best refined by
-  ``grid.refine_steps`` quasi-Newton steps (:mod:`manip.selfmotion`);
+  ``grid.refine_steps`` quasi-Newton steps (:mod:`manip.selfmotion`), the ascent on the
+  compiled kernel or the NumPy library by ``grid.engine`` (:func:`resolved_grid_engine`);
 - ``joint_grid`` (``joint_grid_binned``): ``joint_resolution`` samples per joint mapped by FK
   and binned into the task grid's cells, the best value per cell (any other arm).
 
@@ -36,10 +37,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from manip.arm import Arm
+from manip.compiled.selfmotion_plan import supports_self_motion
 from manip.ellipses import Ellipses, manipulability_ellipses
 from manip.metrics import singular_values
 from manip.pose_workspace import PoseTaskGrid, pose_task_grid
-from manip.selfmotion import turns_freely
+from manip.selfmotion import SelfMotionBudget, turns_freely
 from manip.workspace import (
     Extremum,
     GlobalIndices,
@@ -49,6 +51,7 @@ from manip.workspace import (
     best_sample_per_cell,
     joint_space_grid,
     metric_extrema,
+    self_motion_search_points,
     self_motion_task_grid,
     square_axes,
     task_grid_extrema,
@@ -58,6 +61,40 @@ from runner.specs import WorkspaceSpec
 
 Progress = Callable[[int, int], None]
 RowsDone = Callable[[TaskGrid, slice], None]
+
+#: ``grid.engine=auto`` compiles a search whose run on the reference is expected to take at
+#: least this long: the compiled ascent's start (importing numba, loading the kernel from the
+#: cache) costs about 0.7 s of CPU, so a shorter search is not worth it.
+AUTO_MIN_REFERENCE_SECONDS = 2.0
+#: The reference's cost of a search, ``P n (S a + T R b)`` for ``P`` points searched, ``n``
+#: joints, ``S`` samples and ``T`` starts of at most ``R`` steps: ``a`` a sample's share,
+#: ``b`` an ascent step's (benchmarks/README.md, targets 9).
+REFERENCE_SAMPLE_SECONDS = 2e-8
+REFERENCE_STEP_SECONDS = 1e-7
+
+
+def reference_seconds(points: int, dof: int, budget: SelfMotionBudget) -> float:
+    """The expected time of a self-motion search on the reference (what ``auto`` weighs)."""
+    steps = budget.starts * budget.refine_steps
+    return points * dof * (
+        budget.samples * REFERENCE_SAMPLE_SECONDS + steps * REFERENCE_STEP_SECONDS
+    )
+
+
+def resolved_grid_engine(spec: WorkspaceSpec, resolution: int) -> str:
+    """``"compiled"`` or ``"reference"``: what ``grid.engine`` runs the self-motion search's
+    ascent on for a ``resolution²`` grid. ``reference`` and ``compiled`` are what they say
+    (the build rejects ``compiled`` where no kernel fits); ``auto`` (the default) is compiled
+    where the kernel fits the arm and metric and the search is expected to take at least
+    :data:`AUTO_MIN_REFERENCE_SECONDS` on the reference, else the reference."""
+    engine, arm = spec.grid.engine, spec.arm
+    if engine == "reference" or not supports_self_motion(arm, spec.metric):
+        return "reference"
+    if engine == "compiled":
+        return "compiled"
+    points = self_motion_search_points(arm, resolution)
+    expected = reference_seconds(points, arm.dof, spec.grid.self_motion)
+    return "compiled" if expected >= AUTO_MIN_REFERENCE_SECONDS else "reference"
 
 
 @dataclass(frozen=True)
@@ -242,7 +279,7 @@ def task_grid(
     if arm.joints == "R" * arm.dof:
         grid = self_motion_task_grid(
             arm, spec.metric, resolution, spec.grid.self_motion, progress=progress,
-            with_isotropy=tally is not None,
+            with_isotropy=tally is not None, engine=resolved_grid_engine(spec, resolution),
         )  # fmt: skip
         return _whole_grid_done(grid, tally, rows_done)
     return None
