@@ -17,18 +17,26 @@
   the mean gain; then the budget (``grid.samples`` with and without the ascent) against the
   shortfall, for RRRR against the exhaustive map and for 8 links against a map with 8x the
   samples, 2x the starts and 4x the steps.
+- **9** the 8-link library map (201², isotropy, the default budget) on the NumPy reference
+  (``engine="reference"``, the search as on main at 77a3a2b) against the compiled ascent
+  (``engine="compiled"``, :mod:`manip.compiled.selfmotion`), alternating, CPU seconds of the
+  process (``time.process_time``: every thread's; the wall time beside it); the maps must be
+  identical. Goal ≤ 0.5x. Before it, in fresh child processes with an empty
+  ``NUMBA_CACHE_DIR``, the kernel's first-run compile and, in another, its load from that
+  cache (numba's import and the cached kernel), each stated apart.
 - **Memory**: the peak resident size of the 8-link job at 201² and 601² in fresh child
   processes (``VmHWM``), for ``runner.memory``'s model.
 
 Times are minima of ``--repeats`` runs; the machine is shared, so the load average is printed
 first. Usage: ``uv run python benchmarks/nlink_workspace.py [--quick] [--links 3-10]
-[--skip-convergence] [--skip-memory]``.
+[--skip-convergence] [--skip-memory] [--only-9]`` (``--only-9``: target 9 alone, ~2 minutes).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -36,7 +44,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _bench import ROOT, machine, parser, peak_rss_mib, seconds, value_line
+from _bench import ROOT, machine, parser, peak_rss_mib, ratio_line, seconds, value_line
 
 # The exhaustive reference map lives with the tests' helpers.
 sys.path.insert(0, str(ROOT / "tests"))
@@ -102,6 +110,68 @@ def targets(resolution: int, repeats: int) -> None:
     value_line("9a", f"RRRR workspace job, defaults ({resolution}^2)", times[4], "<= 20", "s")
     value_line("9b", f"8-link workspace job, defaults ({resolution}^2)", times[8], "<= 120", "s")
     value_line("9c", "8-link workspace job, max isotropy index", 100 * max_isotropy, ">= 99", "%")
+
+
+# ------------------------------------------------------------------------------------ target 9
+def kernel_child() -> None:
+    """In this fresh process: the first compiled ascent (numba's import and the kernel, compiled
+    or loaded from ``NUMBA_CACHE_DIR``), CPU and wall seconds as JSON."""
+    from manip.arm import Arm
+    from manip.compiled.selfmotion_plan import ascend
+
+    arm = Arm("R" * 8, (1.0,) * 8)
+    cpu, wall = time.process_time(), time.perf_counter()
+    ascend(arm, "isotropy", "max", np.array([0.5]), np.full((1, 6), 0.3), np.ones(1),
+           np.array([[3.0, 0.0]]), 5)  # fmt: skip
+    print(json.dumps({"cpu": time.process_time() - cpu, "wall": time.perf_counter() - wall}))
+
+
+def kernel_costs() -> None:
+    print("\nThe compiled ascent's start, in fresh processes with an empty NUMBA_CACHE_DIR:")
+    with tempfile.TemporaryDirectory(prefix="manip-bench-numba-") as directory:
+        for what in ("first run (compiles, writes the cache)", "second run (loads the cache)"):
+            done = subprocess.run(
+                [sys.executable, __file__, "--kernel-child"], cwd=ROOT, capture_output=True,
+                text=True, check=True, env={**os.environ, "NUMBA_CACHE_DIR": directory},
+            )  # fmt: skip
+            cost = json.loads(done.stdout.strip().splitlines()[-1])
+            print(f"    {what}: {cost['cpu']:.2f} s CPU, {cost['wall']:.2f} s wall", flush=True)
+
+
+def target_9(resolution: int, repeats: int) -> None:
+    from manip.arm import Arm
+    from manip.compiled.cache import thread_count
+    from manip.workspace import self_motion_task_grid
+
+    arm = Arm("R" * 8, (1.0,) * 8)
+    self_motion_task_grid(arm, "isotropy", 11, engine="compiled")  # the kernel loaded (cache)
+    print(
+        f"\nTarget 9: the 8-link library map ({resolution}^2, isotropy, default budget), "
+        f"NumPy vs compiled ({thread_count()} threads), alternating, {repeats} rounds"
+    )
+    best: dict[str, tuple[float, float]] = {}
+    maps = {}
+    for _ in range(repeats):
+        for engine in ("reference", "compiled"):
+            cpu, wall = time.process_time(), time.perf_counter()
+            maps[engine] = self_motion_task_grid(arm, "isotropy", resolution, engine=engine)
+            spent = (time.process_time() - cpu, time.perf_counter() - wall)
+            best[engine] = min(best.get(engine, spent), spent)
+            print(f"    {engine:>9}: {spent[0]:.2f} s CPU, {spent[1]:.2f} s wall", flush=True)
+    reference, compiled = maps["reference"], maps["compiled"]
+    same = np.array_equal(reference.values, compiled.values, equal_nan=True) and np.array_equal(
+        reference.q, compiled.q, equal_nan=True
+    )
+    difference = np.nanmax(np.abs(reference.values - compiled.values))
+    print(
+        f"    maps {'identical (values and configurations, bit for bit)' if same else 'DIFFER'}"
+        f"; largest difference {difference:.1e}; wall {best['reference'][1]:.2f} vs "
+        f"{best['compiled'][1]:.2f} s ({best['compiled'][1] / best['reference'][1]:.3f}x)"
+    )
+    ratio_line(
+        9, "8-link map, compiled / NumPy (CPU s, best of each)",
+        best["compiled"][0] / best["reference"][0], "<= 0.5",
+    )  # fmt: skip
 
 
 # ------------------------------------------------------------------------------------ cost
@@ -272,16 +342,26 @@ def main() -> None:
     arguments.add_argument("--resolution", type=int, default=None, help="points per axis")
     arguments.add_argument("--skip-convergence", action="store_true")
     arguments.add_argument("--skip-memory", action="store_true")
+    arguments.add_argument("--only-9", action="store_true", help="target 9 alone")
     arguments.add_argument("--child", type=int, nargs=2, default=None, help=argparse.SUPPRESS)
+    arguments.add_argument("--kernel-child", action="store_true", help=argparse.SUPPRESS)
     args = arguments.parse_args()
     if args.child is not None:
         child(*args.child)
+        return
+    if args.kernel_child:
+        kernel_child()
         return
     print(machine())
     resolution = args.resolution or (21 if args.quick else DEFAULT_RESOLUTION)
     repeats = args.repeats or (1 if args.quick else 2)
     first, _, last = (args.links or ("3-5" if args.quick else "3-10")).partition("-")
     links = list(range(int(first), int(last or first) + 1))
+    kernel_costs()
+    target_9(resolution, repeats)
+    if args.only_9:
+        print(f"\n{machine()}")
+        return
     targets(resolution, repeats)
     cost_table(links, resolution, repeats)
     if not args.skip_convergence:
