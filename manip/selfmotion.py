@@ -812,7 +812,7 @@ def _ascend(
         rows = np.flatnonzero(~converged)
         if rows.size == 0:
             break
-        direction = np.sum(inverse_hessian[rows] * gradient[rows][:, None, :], axis=-1)
+        direction = _matrix_vector(inverse_hessian[rows], gradient[rows])
         slope = np.sum(direction * gradient[rows], axis=-1)
         usable = np.isfinite(slope) & (slope > 0.0)
         converged[rows[~usable & fresh[rows]]] = True  # a flat or undefined gradient
@@ -857,7 +857,7 @@ def _ascend(
         u_rows, s_u, y_u = taken[update], s_step[update], y_change[update]
         rho = 1.0 / curvature[update]
         h = inverse_hessian[u_rows]
-        hy = np.sum(h * y_u[:, None, :], axis=-1)
+        hy = _matrix_vector(h, y_u)
         yhy = np.sum(y_u * hy, axis=-1)
         inverse_hessian[u_rows] = (
             h
@@ -880,6 +880,17 @@ def _ascend(
         fresh[again] = True
         length[again] = _first_length(gradient[again])
     return score, d, converged
+
+
+def _matrix_vector(matrices: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """``H v`` for ``(R, m, m)`` and ``(R, m)``, summed over the columns in order: a loop over
+    the ``m`` columns, so that the compiled ascent (:mod:`manip.compiled.selfmotion`) can sum
+    in the same order (einsum's order depends on the CPU's vector width and fused
+    multiply-adds; ``np.sum`` of the products costs twice as much)."""
+    product = matrices[:, :, 0] * vectors[:, None, 0]
+    for column in range(1, matrices.shape[-1]):  # a loop over the distal joints
+        product += matrices[:, :, column] * vectors[:, None, column]
+    return product
 
 
 def _first_length(gradient: np.ndarray) -> np.ndarray:

@@ -14,9 +14,10 @@ own, so here one loop runs each row's ascent from start to end, the rows spread 
    shortened by ``SHRINK``; a row whose step fell below ``CONVERGED_STEP`` restarts from
    ``H = I`` once and has converged when that fails too.
 
-The operations are the reference's, in the same order, except the sums of the BFGS products
-(``einsum`` and ``np.sum`` there, a loop here), which round differently in the last bits: the
-maps agree to a tolerance, not to the bit (``tests/manip/test_selfmotion_compiled.py``).
+The operations are the reference's, in the same order, its sums included (:func:`_sum` is
+NumPy's pairwise summation, :func:`_matrix_row` the reference's column loop): the maps are
+the reference's to the bit where NumPy's ``sin``/``cos`` are libm's, as on x86-64-v3
+(``tests/manip/test_selfmotion_compiled.py`` states its tolerance).
 
 The arm is passed as arrays: ``lengths: (n,)``, ``relative`` (the angle convention),
 ``restricting: (n,)``, ``lower, upper: (n,)`` its limits (relative angles),
@@ -270,6 +271,16 @@ def _dot(a, b, n: int, buffer) -> float:
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _matrix_row(matrix, row: int, vector) -> float:
+    """Row ``row`` of ``H v``, summed over the columns in order (:func:`manip.selfmotion.
+    _matrix_vector`)."""
+    total = matrix[row, 0] * vector[0]
+    for column in range(1, vector.shape[0]):
+        total += matrix[row, column] * vector[column]
+    return total
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _norm(vector, buffer) -> float:
     return math.sqrt(_dot(vector, vector, vector.shape[0], buffer))
 
@@ -355,7 +366,7 @@ def ascend(lengths, relative, restricting, lower, upper, distal_lower, distal_up
             if done:
                 break
             for i in range(dims):
-                direction[i] = _dot(inverse_hessian[i], gradient, dims, buffer)
+                direction[i] = _matrix_row(inverse_hessian, i, gradient)
             slope = _dot(direction, gradient, dims, buffer)
             if not (math.isfinite(slope) and slope > 0.0):
                 if fresh:  # a flat or undefined gradient
@@ -403,7 +414,7 @@ def ascend(lengths, relative, restricting, lower, upper, distal_lower, distal_up
                                 inverse_hessian[i, j] = factor if i == j else 0.0
                     rho = 1.0 / curvature
                     for i in range(dims):
-                        hy[i] = _dot(inverse_hessian[i], y_change, dims, buffer)
+                        hy[i] = _matrix_row(inverse_hessian, i, y_change)
                     yhy = _dot(y_change, hy, dims, buffer)
                     for i in range(dims):
                         for j in range(dims):
