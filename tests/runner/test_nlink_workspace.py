@@ -158,3 +158,46 @@ def test_the_memory_estimate_covers_the_search(compose):
     assert needed(*limited) > 1.5 * needed(*chain(4, "grid.resolution=1001"))
     with pytest.raises(ConfigError, match=r"^grid\.resolution: the job needs an estimated"):
         check_memory(build(compose(*chain(8, "grid.resolution=5001"))), available=1 * GIB)
+
+
+def test_grid_engine_compiled_and_reference_give_the_same_job(run_job):
+    overrides = chain(5, "metric=yoshikawa", "grid.resolution=11", "grid.samples=32",
+                      "grid.starts=2", "grid.refine_steps=20",
+                      "grid.ellipse_resolution=3")  # fmt: skip
+    reference, _ = run_job(*overrides, "grid.engine=reference")
+    compiled, _ = run_job(*overrides, "grid.engine=compiled")
+    assert compiled.iloc[0]["grid.engine"] == "compiled"
+    for column in ("min", "max", "mean", "gci", "map_converged", "objective_value"):
+        assert compiled.iloc[0][column] == reference.iloc[0][column], column
+
+
+def test_grid_engine_auto_compiles_large_searches_where_the_kernel_fits(compose):
+    from runner.tasks.workspace import resolved_grid_engine
+
+    eight = build(compose("task=workspace", *chain(8)))
+    assert eight.grid.engine == "auto"
+    assert resolved_grid_engine(eight, 201) == "compiled"  # 2750 radii, 8 joints
+    assert resolved_grid_engine(eight, 21) == "reference"  # too small to gain
+    forced = build(compose("task=workspace", *chain(4, "grid.engine=compiled")))
+    assert resolved_grid_engine(forced, 11) == "compiled"
+    kept = build(compose("task=workspace", *chain(8, "grid.engine=reference")))
+    assert resolved_grid_engine(kept, 201) == "reference"
+    limited = build(
+        compose("task=workspace", *chain(8, "arm.angle_convention=absolute",
+                                         "arm.limits=[[-1,1],null,null,null,null,null,null,null]"))
+    )  # fmt: skip
+    assert resolved_grid_engine(limited, 201) == "reference"  # no kernel: auto is the library
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ["arm=rr"],
+        ["arm=rrr", "task_space=pose"],
+        chain(4, "arm.angle_convention=absolute", "arm.limits=[[-1,1],null,null,null]"),
+    ],
+)
+def test_grid_engine_compiled_without_a_kernel_is_a_config_error(compose, overrides):
+    allowed = r"^grid\.engine: compiled .* allowed: auto or reference$"
+    with pytest.raises(ConfigError, match=allowed):
+        build(compose("task=workspace", *overrides, "grid.engine=compiled"))
