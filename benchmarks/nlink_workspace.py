@@ -357,7 +357,8 @@ def main() -> None:
     repeats = args.repeats or (1 if args.quick else 2)
     first, _, last = (args.links or ("3-5" if args.quick else "3-10")).partition("-")
     links = list(range(int(first), int(last or first) + 1))
-    kernel_costs()
+    if not args.quick:  # a compile from an empty cache is ~25 s of CPU: not for CI
+        kernel_costs()
     target_9(resolution, repeats)
     if args.only_9:
         print(f"\n{machine()}")

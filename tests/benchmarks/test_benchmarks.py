@@ -35,7 +35,7 @@ SCRIPTS = {
     "parallel_sweep.py": {"6a"},
     "global_indices.py": {"7"},
     "streaming.py": {"8"},
-    "nlink_workspace.py": {"9a", "9b", "9c"},
+    "nlink_workspace.py": {"9", "9a", "9b", "9c"},
     "compiled.py": {"10a", "10b", "10c", "10d"},
     "startup.py": {"20a", "20b"},
 }
