@@ -17,7 +17,10 @@ user registers) is never compiled (:func:`supports`).
 - :mod:`manip.compiled.chain`, :mod:`manip.compiled.linalg3`, :mod:`manip.compiled.laws` —
   kinematics, 3 x 3 algebra and the command laws of one configuration;
 - :mod:`manip.compiled.engine` — the parallel loop over rollouts and steps;
-- :mod:`manip.compiled.run` — :func:`run` (statistics, chosen series) and :func:`simulate`.
+- :mod:`manip.compiled.run` — :func:`run` (statistics, chosen series) and :func:`simulate`;
+- :mod:`manip.compiled.selfmotion` — the self-motion search's ascent
+  (:func:`manip.selfmotion.best_over_self_motion`, ``engine="compiled"``), and
+  :mod:`manip.compiled.selfmotion_plan` — whether it fits, and the call into it (no numba).
 
 Importing this package does not import numba; the first :func:`run` does.
 """
