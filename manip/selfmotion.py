@@ -646,7 +646,8 @@ def _ascender(arm: Arm, metric: str, engine: Engine) -> Ascend:
     if engine != "compiled" or not selfmotion_plan.supports_self_motion(arm, metric):
         raise ManipError(
             f"grid.engine: {engine!r} has no compiled ascent for metric {metric!r} on this arm "
-            "(the built-in metrics, limits in relative angles only); allowed: reference"
+            "(the built-in metrics, limits in relative angles only, at most 129 joints); "
+            "allowed: reference"
         )
     return selfmotion_plan.ascend
 

@@ -237,8 +237,8 @@ def check_grid_engine(engine: str, arm: Arm, metric: str, *, pose: bool) -> None
         searched and supports_self_motion(arm, metric),
         f"grid.engine: compiled has a kernel for the self-motion search of redundant revolute "
         f"arms only (task_space=position, metrics {', '.join(KERNEL_METRICS)}, no limits in "
-        f"absolute angles), not arm {arm.joints} with metric {metric}; allowed: auto or "
-        "reference",
+        f"absolute angles, at most 129 joints), not arm {arm.joints} with metric {metric}; "
+        "allowed: auto or reference",
     )
 
 
