@@ -69,3 +69,22 @@ def test_where_no_kernel_fits_compiled_is_refused():
     assert not supports_self_motion(limited, "isotropy")
     with pytest.raises(ManipError, match=r"^grid\.engine: .*allowed: reference"):
         best_over_self_motion(limited, "isotropy", np.zeros((1, 2)), BUDGET, engine="compiled")
+
+
+def test_the_kernels_constants_are_the_references():
+    # The kernel keeps its own copies: numba's cache would not see an edit of manip.selfmotion.
+    import manip.selfmotion as reference
+    from manip.compiled import selfmotion as kernel
+    from manip.metrics import SINGULAR_FLOOR
+
+    for name in ("FIRST_STEP", "LARGEST_STEP", "CONVERGED_STEP", "SHRINK", "SHELL_MARGIN",
+                 "REACH_TOLERANCE"):  # fmt: skip
+        assert getattr(kernel, name) == getattr(reference, name), name
+    assert kernel.SINGULAR_FLOOR == SINGULAR_FLOOR
+    assert reference._project_length.__defaults__ == (kernel.NEWTON_ITERATIONS,)
+    from manip.compiled.selfmotion_plan import KERNEL_METRICS
+
+    assert KERNEL_METRICS["condition"] == kernel.CONDITION
+    assert KERNEL_METRICS["isotropy"] == kernel.ISOTROPY
+    assert KERNEL_METRICS["sigma_min"] == kernel.SIGMA_MIN
+    assert KERNEL_METRICS["yoshikawa"] == kernel.YOSHIKAWA
