@@ -71,20 +71,20 @@ def _record(slot, row, q, qdot, x, y, reference, sigma, secondary, metric, yoshi
             error_norm, near, jump, limit, rec_q, rec_qdot, rec_x, rec_scalars,
             rec_flags) -> None:  # fmt: skip
     for i in range(q.shape[0]):
-        rec_q[row, slot, i] = q[i]
-        rec_qdot[row, slot, i] = qdot[i]
-    rec_x[row, slot, 0] = x
-    rec_x[row, slot, 1] = y
-    rec_x[row, slot, 2] = reference[0]
-    rec_x[row, slot, 3] = reference[1]
-    rec_scalars[row, slot, SIGMA] = sigma
-    rec_scalars[row, slot, SECONDARY] = secondary
-    rec_scalars[row, slot, METRIC] = metric
-    rec_scalars[row, slot, YOSHIKAWA] = yoshikawa
-    rec_scalars[row, slot, ERROR_NORM] = error_norm
-    rec_flags[row, slot, NEAR_SINGULAR] = near
-    rec_flags[row, slot, SPEED_JUMP] = jump
-    rec_flags[row, slot, AT_LIMIT] = limit
+        rec_q[slot, row, i] = q[i]
+        rec_qdot[slot, row, i] = qdot[i]
+    rec_x[slot, row, 0] = x
+    rec_x[slot, row, 1] = y
+    rec_x[slot, row, 2] = reference[0]
+    rec_x[slot, row, 3] = reference[1]
+    rec_scalars[slot, row, SIGMA] = sigma
+    rec_scalars[slot, row, SECONDARY] = secondary
+    rec_scalars[slot, row, METRIC] = metric
+    rec_scalars[slot, row, YOSHIKAWA] = yoshikawa
+    rec_scalars[slot, row, ERROR_NORM] = error_norm
+    rec_flags[slot, row, NEAR_SINGULAR] = near
+    rec_flags[slot, row, SPEED_JUMP] = jump
+    rec_flags[slot, row, AT_LIMIT] = limit
 
 
 def _advance(rollout_first, rollout_stride, first, stop, steps, dt, rk4, speed_jump,
@@ -98,7 +98,8 @@ def _advance(rollout_first, rollout_stride, first, stop, steps, dt, rk4, speed_j
     ``references: (stop − first, 3, 4 + 2n)`` the desired motion at ``t_k``, ``t_k + Δt/2``
     and ``t_k + Δt``; ``q, previous_qdot: (R, n)``, ``alive, diverged_at: (R,)``, ``totals``,
     ``counts``, ``cycle_q: (2, R, n)``, ``cycle_x: (2, R, 2)`` are updated in place;
-    ``slots: (R,)`` a rollout's column in the records ``rec_*: (K, S, ...)`` or −1.
+    ``slots: (R,)`` a rollout's row in the records ``rec_*: (S, K, ...)`` (rollout-major: a
+    recorded rollout's samples are contiguous, as in the long table) or −1.
     """
     count, n = q.shape
     tolerance = plan[3]

@@ -157,7 +157,8 @@ def run(
     slots = np.full(count, -1, dtype=np.int64)
     slots[recorded] = np.arange(len(recorded))
     kept = steps // decimation + 1
-    shape = (kept, len(recorded))
+    # Rollout-major, as the long table is: a recorded rollout's samples are contiguous.
+    shape = (len(recorded), kept)
     rec_q = np.zeros((*shape, n))
     rec_qdot = np.zeros((*shape, n))
     rec_x = np.zeros((*shape, 4))
@@ -206,7 +207,10 @@ def run(
     status = np.where(counts[:, layout.SINGULAR_STEPS] > 0, "singular", "ok").astype(object)
     status[diverged_at >= 0] = "diverged"
     status = status.astype(str)
-    flags = rec_flags
+    # The series as Rollouts has them, (K, S, ...): views of the rollout-major records.
+    rec_q, rec_qdot, rec_x, rec_scalars, flags = (
+        np.swapaxes(record, 0, 1) for record in (rec_q, rec_qdot, rec_x, rec_scalars, rec_flags)
+    )
     near, jump = flags[..., layout.NEAR_SINGULAR], flags[..., layout.SPEED_JUMP]
     series = Rollouts(
         t=t[::decimation],
@@ -214,7 +218,7 @@ def run(
         qdot=rec_qdot,
         x=rec_x[..., 0:2],
         x_desired=rec_x[..., 2:4],
-        error=rec_x[..., 2:4] - rec_x[..., 0:2],
+        error=rec_x[..., 2:4] - rec_x[..., 0:2],  # rollout-major too (a ufunc keeps the order)
         sigma_min=rec_scalars[..., layout.SIGMA],
         near_singular=near,
         speed_jump=jump,
