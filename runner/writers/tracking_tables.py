@@ -64,29 +64,37 @@ def timeseries_columns(result: TrackingResult) -> dict[str, np.ndarray]:
     metric = result.spec.metric
 
     def long(values: np.ndarray) -> np.ndarray:
-        values = values[:, columns]
-        return np.swapaxes(values, 0, 1).reshape(-1, *values.shape[2:])
+        """``(T, R)`` → the chosen rollouts' samples one after another, ``(C T,)``."""
+        # One copy from the rollout-major view, whichever layout the engine recorded in; a
+        # column of several components is gathered one component at a time (component_longs)
+        # so that every table column comes out contiguous, not as a strided view to copy again.
+        return np.swapaxes(values, 0, 1)[columns].reshape(-1)
+
+    def component_longs(values: np.ndarray) -> list[np.ndarray]:
+        """``(T, R, c)`` → ``c`` long columns."""
+        return [long(values[..., i]) for i in range(values.shape[-1])]
 
     table = {
         "rollout": np.repeat(np.asarray(result.in_timeseries, dtype=np.int32), samples),
         "step": np.tile(recorded.steps.astype(np.int32), len(columns)),
         "t": np.tile(states.t, len(columns)),
     }
-    q_long, qdot_long = long(states.q), long(states.qdot)
+    q_long, qdot_long = component_longs(states.q), component_longs(states.qdot)
     for i in range(dof):
-        table[f"q{i + 1}"] = q_long[:, i]
+        table[f"q{i + 1}"] = q_long[i]
     for i in range(dof):
-        table[f"qdot{i + 1}"] = qdot_long[:, i]
-    x_long, xd_long, e_long = long(states.x), long(states.x_desired), long(states.error)
+        table[f"qdot{i + 1}"] = qdot_long[i]
+    x_long, xd_long = component_longs(states.x), component_longs(states.x_desired)
+    e_long = component_longs(states.error)
     table.update(
         {
-            "x": x_long[:, 0],
-            "y": x_long[:, 1],
-            "x_d": xd_long[:, 0],
-            "y_d": xd_long[:, 1],
+            "x": x_long[0],
+            "y": x_long[1],
+            "x_d": xd_long[0],
+            "y_d": xd_long[1],
             "error": long(recorded.error_norm),
-            "error_x": e_long[:, 0],
-            "error_y": e_long[:, 1],
+            "error_x": e_long[0],
+            "error_y": e_long[1],
             # metric=sigma_min is the position Jacobian's; "sigma_min" is the controller's
             # (of [J; C] for the augmented one), so the metric gets its own column name.
             (metric if metric != "sigma_min" else "metric_sigma_min"): long(recorded.metric),

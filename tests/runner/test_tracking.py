@@ -186,6 +186,16 @@ def test_sim_engine_compiled_and_reference_give_the_same_summary_and_series(comp
     for name, values in reference.recorded.derived.items():
         np.testing.assert_allclose(compiled.recorded.derived[name], values, rtol=1e-12,
                                    err_msg=name)  # fmt: skip
+    # The long table, gathered from each engine's layout of the records (the compiled one
+    # rollout-major), has the same rows, every column contiguous.
+    from runner.writers.tracking_tables import timeseries_columns
+
+    compiled_table, reference_table = timeseries_columns(compiled), timeseries_columns(reference)
+    assert list(compiled_table) == list(reference_table)
+    for name, values in reference_table.items():
+        assert compiled_table[name].flags.c_contiguous, name
+        np.testing.assert_allclose(compiled_table[name], values, rtol=1e-12, atol=1e-12,
+                                   err_msg=name)  # fmt: skip
 
 
 def test_sim_engine_auto_compiles_only_jobs_long_enough_to_gain_and_where_a_kernel_fits():
