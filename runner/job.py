@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 
 from runner.context import JobContext
 from runner.kinds import TASKS, JobFiles
@@ -35,6 +36,7 @@ from runner.writers.tables import (
     SUMMARY_DTYPES,
     TIMESERIES,
     TableAppender,
+    arrow_table,
     atomic_output,
     remove_temporaries,
     typed_summary,
@@ -94,9 +96,12 @@ def run_job(spec: Spec, context: JobContext) -> pd.DataFrame:
         )
         try:
             summary = kind.run(spec, files)
-            # Built while rerun's thread encodes the recording and the writer thread writes
-            # the long table; its wall time is set once both are closed.
+            # Built, and made the arrow table to write, while rerun's thread encodes the
+            # recording and the writer thread writes the long table, closes and syncs it; its
+            # wall time is set once both are closed.
             summary = _job_summary(spec, context, summary)
+            table.finish()
+            summary_table = arrow_table(summary)
         except BaseException:
             # The job's own error is the one to report; the files are discarded either way.
             with contextlib.suppress(Exception):
@@ -108,9 +113,14 @@ def run_job(spec: Spec, context: JobContext) -> pd.DataFrame:
             rerun_common.close_recording(rec)
         finally:
             table.close()  # waits for the writes; a failed one fails the job here
-    summary["wall_time_s"] = time.perf_counter() - started
+    wall_time = time.perf_counter() - started
+    summary["wall_time_s"] = wall_time
+    column = summary_table.schema.get_field_index("wall_time_s")
+    summary_table = summary_table.set_column(
+        column, summary_table.field(column), pa.array(np.full(len(summary), wall_time))
+    )
     # The summary goes last: its presence means the job's other files are complete.
-    write_parquet(summary, output_dir / SUMMARY)
+    write_parquet(summary_table, output_dir / SUMMARY)
     (output_dir / FAILURE).unlink(missing_ok=True)
     return summary
 

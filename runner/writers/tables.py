@@ -8,11 +8,12 @@ from concurrent.futures import Executor, Future, wait
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from runner.disk import atomic_output, write_bytes_atomically
+from runner.disk import atomic_output, fsync_file, write_bytes_atomically
 
 if TYPE_CHECKING:  # pandas costs seconds to import; a bad-input run must not wait for it
     import numpy as np
     import pandas as pd
+    import pyarrow as pa
 
 SUMMARY = "summary.parquet"
 GRID = "grid.parquet"
@@ -78,9 +79,11 @@ def remove_temporaries(directory: Path, names: tuple[str, ...]) -> list[Path]:
     return removed
 
 
-def _arrow_table(table: pd.DataFrame | Mapping[str, np.ndarray]):
+def _arrow_table(table: pd.DataFrame | Mapping[str, np.ndarray] | pa.Table):
     import pyarrow as pa
 
+    if isinstance(table, pa.Table):
+        return table
     if isinstance(table, Mapping):
         return pa.table(dict(table))
     return pa.Table.from_pandas(table, preserve_index=False)
@@ -107,8 +110,15 @@ def _encoding(schema) -> dict[str, Any]:
     return {"use_dictionary": repeated or False, "write_statistics": repeated or False}
 
 
-def write_parquet(table: pd.DataFrame | Mapping[str, np.ndarray], path: Path) -> None:
-    """Write ``table`` (a frame, or equal-length columns by name) to ``path`` atomically."""
+def arrow_table(table: pd.DataFrame | Mapping[str, np.ndarray]) -> pa.Table:
+    """``table`` (a frame, or equal-length columns by name) as the arrow table
+    :func:`write_parquet` writes."""
+    return _arrow_table(table)
+
+
+def write_parquet(table: pd.DataFrame | Mapping[str, np.ndarray] | pa.Table, path: Path) -> None:
+    """Write ``table`` (a frame, equal-length columns by name, or an :func:`arrow_table`) to
+    ``path`` atomically."""
     import pyarrow.parquet as pq
 
     arrow = _arrow_table(table)
@@ -121,9 +131,11 @@ class TableAppender:
 
     ``append(columns)`` queues ``columns()`` (equal-length arrays by name) and returns at once:
     the caller goes on computing while the rows are gathered and written (pyarrow releases
-    the GIL). ``close()`` waits for every queued write, closes the file and re-raises the first
-    failure; after a failure the writes still queued do nothing. ``path`` is a temporary one
-    (see :func:`atomic_output`): the file is complete only when closed without an error.
+    the GIL). ``finish()`` queues closing the file and syncing it to the disk, and returns at
+    once (the job goes on while that runs); ``close()`` finishes, waits for every queued write,
+    and re-raises the first failure; after a failure the writes still queued do nothing.
+    ``path`` is a temporary one (see :func:`atomic_output`): the file is complete only when
+    closed without an error.
     """
 
     def __init__(self, path: Path, executor: Executor) -> None:
@@ -132,8 +144,11 @@ class TableAppender:
         self._pending: list[Future] = []
         self._writer = None
         self._failed = False
+        self._finished = False
 
     def append(self, columns: Callable[[], Mapping[str, np.ndarray]]) -> None:
+        if self._finished:
+            raise RuntimeError(f"{self._path.name}: appended to after finish()")
         self._pending.append(self._executor.submit(self._write, columns))
 
     def _write(self, columns: Callable[[], Mapping[str, np.ndarray]]) -> None:
@@ -150,14 +165,26 @@ class TableAppender:
             self._failed = True
             raise
 
-    def close(self) -> None:
-        wait(self._pending)  # every write has finished or failed: none touches the file now
+    def finish(self) -> None:
+        """Queue closing the file and syncing it (after the writes queued); nothing can be
+        appended afterwards."""
+        if not self._finished:
+            self._finished = True
+            self._pending.append(self._executor.submit(self._finish))
+
+    def _finish(self) -> None:
         if self._writer is not None:
             self._writer.close()
             self._writer = None
+            if not self._failed:
+                fsync_file(self._path)  # atomic_output's own sync then finds nothing to write
+
+    def close(self) -> None:
+        self.finish()
+        wait(self._pending)  # every write has finished or failed: none touches the file now
         for future in self._pending:
             future.result()  # the first failure, if any
-        if not self._pending:
+        if len(self._pending) == 1:  # the finish alone
             # A zero-byte file under the table's name would look complete to a reader.
             raise RuntimeError(f"{self._path.name}: no rows were appended to the table")
 

@@ -40,7 +40,7 @@ def rerun_verify(path: Path) -> None:
 
 
 def test_workspace_job_writes_summary_grid_and_recording(run_job):
-    _, out = run_job("grid.resolution=41", "metric=isotropy", job_number=3)
+    returned, out = run_job("grid.resolution=41", "metric=isotropy", job_number=3)
     assert {p.name for p in out.iterdir()} >= {"summary.parquet", "grid.parquet", "run.rrd"}
 
     table = pd.read_parquet(out / "summary.parquet")
@@ -69,6 +69,7 @@ def test_workspace_job_writes_summary_grid_and_recording(run_job):
         assert column in table.columns, column
     assert row["arm"] == "rr" and row["metric"] == "isotropy" and row["status"] == "ok"
     assert row["job"] == 3 and row["grid.resolution"] == 41 and row["wall_time_s"] > 0
+    assert row["wall_time_s"] == returned["wall_time_s"].iloc[0]  # the file's is the frame's
     assert row["arm.lengths"] == "[3.0, 2.0]"
     # The joint coordinates of the maximum reproduce its value and its task coordinates.
     arm = rr_arm()

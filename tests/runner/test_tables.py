@@ -28,6 +28,19 @@ def test_appended_bands_read_back_as_one_table_in_order(tmp_path):
     np.testing.assert_array_equal(read["k"], np.repeat([0, 1, 2], 5))
 
 
+def test_finish_closes_the_file_on_the_writer_thread_and_refuses_more_rows(tmp_path):
+    path = tmp_path / "table.parquet"
+    with ThreadPoolExecutor(max_workers=1) as writer, atomic_output(path) as temporary:
+        table = TableAppender(temporary, writer)
+        table.append(lambda: bands(1)[0])
+        table.finish()
+        with pytest.raises(RuntimeError, match="after finish"):
+            table.append(lambda: bands(2)[1])
+        table.finish()  # again: nothing more queued
+        table.close()
+    np.testing.assert_array_equal(pd.read_parquet(path)["x"], np.arange(5, dtype=float))
+
+
 def test_a_failed_band_fails_close_and_leaves_no_file(tmp_path):
     path = tmp_path / "table.parquet"
     later = []
