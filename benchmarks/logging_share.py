@@ -5,17 +5,20 @@ One tracking job (``task=tracking``, the config's defaults: RR arm, circle, pseu
 ``runner.job.run_job(runner.build.build(cfg), ...)``, with a timer around every function it
 calls (monkeypatched for the run, restored after). The logging share is
 
-    (open_recording + log_* + tracking_blueprint + stream/close_recording + write_parquet) / job
+    (open_recording + log_* + tracking_blueprint + stream/close_recording + write_parquet
+     + the files' syncs before their rename) / job
 
 — everything that puts the results into ``run.rrd``, ``timeseries.parquet`` and
-``summary.parquet`` (goal: at most 15 %). A wider share adds building the tables
-(``pd.DataFrame``, and gathering the time-series columns, ``timeseries_columns``). Since the
-runner's redesign that gathering runs on the writer thread, inside the timed write of
-``timeseries.parquet``; it is taken out of the write again, so that the share stays what it
-was (it was inline code of the job before). The fastest of the repeats is reported, with
-every phase. The job runs on both engines, interleaved (``sim.engine=reference``: target 5;
-``sim.engine=compiled``, issue 24: target 5b, goal at most 10 %): once the simulation is
-compiled, the same writing is a larger share of a shorter job.
+``summary.parquet`` (goal: at most 15 %), in the job's wall time: the calls on the job's
+thread and its waits, at the end, for rerun's encoder (``close_recording``) and for the
+table's writer thread (``TableAppender.close``). The writer thread's own gathering and
+writing of ``timeseries.parquet`` runs beside the job (on a second core) and is printed, wall
+and CPU, but not added: what of it the job waits for is the wait (counting both would count
+that part twice). A wider share adds building the frames (``pd.DataFrame``). The fastest of
+the repeats is reported, with every phase. The job runs on both engines, interleaved
+(``sim.engine=reference``: target 5; ``sim.engine=compiled``, issue 24: target 5b, goal at
+most 10 %): once the simulation is compiled, the same writing is a larger share of a shorter
+job.
 
 Then the recording is read back (``rerun.chunk.RrdReader``) to show what a viewer would
 get: how many rollouts have full time series and arm animations (bounded by
@@ -29,8 +32,11 @@ from __future__ import annotations
 import re
 import shutil
 import tempfile
+import threading
 import time
 from collections import Counter
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from _bench import (
@@ -50,6 +56,7 @@ from _bench import (
 DT = 0.01
 RECORDING_PREFIX = "recording: "
 PARQUET_PREFIX = "write_parquet "
+SYNCED_PREFIX = "synced before its rename: "
 
 
 RECORDING_FUNCTIONS = (
@@ -58,6 +65,7 @@ RECORDING_FUNCTIONS = (
     "log_paths",
     "log_arm_animation",
     "log_time_series",
+    "blueprint",  # the job's: its plots' ranges and legends, then tracking_blueprint's layout
     "tracking_blueprint",
     "stream_recording",
     "close_recording",
@@ -67,7 +75,8 @@ COMPUTE = "compute (simulation, statistics, series, shapes drawn)"
 COMPILED_LOOP = "manip.compiled.run (the compiled loop: simulation, statistics, series)"
 ENGINES = ("reference", "compiled")
 PANDAS = "pd.DataFrame (summary, timeseries table)"
-TIMESERIES_WRITE = f"{PARQUET_PREFIX}timeseries.parquet {WRITER_THREAD}"
+TIMESERIES_WRITE = f"timeseries.parquet gathered and written {WRITER_THREAD}"
+WRITER_CPU = f"timeseries.parquet gathered and written, CPU {WRITER_THREAD}"
 GATHER = "timeseries_columns (gathering the table)"
 #: The phases of every tracking job (checked after the run), then those of each engine's.
 EXPECTED = [
@@ -80,6 +89,8 @@ EXPECTED = [
     TIMESERIES_WRITE,
     GATHER,
     f"{PARQUET_PREFIX}waiting for the writer thread",
+    f"{SYNCED_PREFIX}timeseries.parquet",
+    f"{SYNCED_PREFIX}run.rrd",
     *(f"{RECORDING_PREFIX}{name}" for name in RECORDING_FUNCTIONS),
     PANDAS,
 ]
@@ -96,11 +107,25 @@ INSIDE = {
     "RolloutStatistics.add": COMPUTE,
     "chosen_rollouts (was logged_rollouts)": COMPUTE,
     COMPILED_LOOP: COMPUTE,
+    "summary.parquet synced": f"{PARQUET_PREFIX}summary.parquet",
+    f"{RECORDING_PREFIX}tracking_blueprint": f"{RECORDING_PREFIX}blueprint",
 }
+
+
+def synced_label(path) -> str:
+    """The label of ``runner.disk.fsync_file(path)``: by the file (a temporary named
+    ``.<name>.<random>.tmp``) and the thread syncing it."""
+    name = Path(path).name[1:].rsplit(".", 2)[0]
+    if threading.current_thread().name.startswith("manip-table"):
+        return f"{name} synced {WRITER_THREAD}"
+    if name == "summary.parquet":
+        return "summary.parquet synced"  # inside its write_parquet
+    return f"{SYNCED_PREFIX}{name}"
 
 
 def run_with_phases(cfg, out: Path) -> tuple[dict[str, float], float]:
     import runner.build as build
+    import runner.disk as disk
     import runner.job as job
     import runner.tasks.tracking as tracking
     import runner.tasks.tracking_compiled as tracking_compiled
@@ -123,17 +148,20 @@ def run_with_phases(cfg, out: Path) -> tuple[dict[str, float], float]:
         (tracking, "chosen_rollouts", "chosen_rollouts (was logged_rollouts)"),
         (tracking_compiled, "chosen_rollouts", "chosen_rollouts (was logged_rollouts)"),
         (job, "write_parquet", lambda frame, path: f"{PARQUET_PREFIX}{Path(path).name}"),
-        # Counted in full, although it overlaps the rest of the job on a second core.
+        # Beside the rest of the job, on a second core: shown, not added (its wait is).
         (tables.TableAppender, "_write", TIMESERIES_WRITE),
         # Called by the write above, on the writer thread: building the table, not writing it.
         (tracking_tables, "timeseries_columns", GATHER),
         (tables.TableAppender, "close", f"{PARQUET_PREFIX}waiting for the writer thread"),
+        # The files' syncs at atomic_output's rename (the table's on the writer thread, once
+        # TableAppender.finish does it; then the rename's sync finds nothing left to write).
+        (disk, "fsync_file", synced_label),
     ]
     for name in RECORDING_FUNCTIONS:
         # Shared primitives are called through rerun_common, the view's own by name there.
         owner = rerun_common if hasattr(rerun_common, name) else tracking_view
         patches.append((owner, name, f"{RECORDING_PREFIX}{name}"))
-    with phase_timers(patches) as totals:
+    with phase_timers(patches) as totals, thread_cpu(tables.TableAppender, "_write") as cpu:
         original_pd, original_writers_pd = job.pd, tracking_tables.pd
         # The summary frame is built in runner.writers.tracking_tables, the job's in runner.job.
         job.pd = tracking_tables.pd = TimedPandas(totals, PANDAS)
@@ -143,7 +171,28 @@ def run_with_phases(cfg, out: Path) -> tuple[dict[str, float], float]:
             total = time.perf_counter() - started
         finally:
             job.pd, tracking_tables.pd = original_pd, original_writers_pd
-    return dict(totals), total
+    return {**totals, WRITER_CPU: cpu[0]}, total
+
+
+@contextmanager
+def thread_cpu(owner, name: str) -> Iterator[list[float]]:
+    """The CPU seconds of the thread running ``owner.name``, summed over its calls, as
+    ``[seconds]`` (filled in as the calls return)."""
+    original = getattr(owner, name)
+    spent = [0.0]
+
+    def wrapper(*args, **kwargs):
+        started = time.thread_time()
+        try:
+            return original(*args, **kwargs)
+        finally:
+            spent[0] += time.thread_time() - started
+
+    setattr(owner, name, wrapper)
+    try:
+        yield spent
+    finally:
+        setattr(owner, name, original)
 
 
 def describe_recording(path: Path, rollouts: int) -> None:
@@ -180,19 +229,18 @@ def describe_recording(path: Path, rollouts: int) -> None:
 
 def logging_share(phases: dict[str, float], total: float) -> float:
     """The share of ``total`` spent writing the recording and the parquet files, printed with
-    the wider share that adds building the tables."""
-    # Gathering the columns runs inside the timed write (writer thread): it is building the
-    # table, as it was when it ran inline, not writing it.
-    gather = phases.get(GATHER, 0.0)
-    writing = (
-        sum(v for k, v in phases.items() if k.startswith((RECORDING_PREFIX, PARQUET_PREFIX)))
-        - gather
-    )
-    tables = sum(v for k, v in phases.items() if k.startswith("pd.DataFrame")) + gather
+    the wider share that adds building the frames."""
+    counted = (RECORDING_PREFIX, PARQUET_PREFIX, SYNCED_PREFIX)
+    # A phase inside another (tracking_blueprint in blueprint) is in that one's time.
+    writing = sum(v for k, v in phases.items() if k.startswith(counted) and k not in INSIDE)
+    tables = sum(v for k, v in phases.items() if k.startswith("pd.DataFrame"))
     print(
-        f"recording + parquet {seconds(writing)} of {seconds(total)} (the time-series write "
-        f"less its {seconds(gather)} of gathering the columns); with building the tables "
-        f"{seconds(writing + tables)} ({100 * (writing + tables) / total:.1f} %)"
+        f"recording + parquet {seconds(writing)} of {seconds(total)} on the job's thread, its "
+        f"waits included; with building the frames {seconds(writing + tables)} "
+        f"({100 * (writing + tables) / total:.1f} %); beside it, not added: the writer thread "
+        f"gathering ({seconds(phases.get(GATHER, 0.0))}) and writing timeseries.parquet, "
+        f"{seconds(phases.get(TIMESERIES_WRITE, 0.0))} wall, "
+        f"{seconds(phases.get(WRITER_CPU, 0.0))} CPU"
     )
     return 100.0 * writing / total
 
