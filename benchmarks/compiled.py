@@ -190,27 +190,42 @@ def _compose(*overrides: str):
 # ------------------------------------------------------------------------------------ jobs
 def job_seconds(overrides: list[str], env: dict[str, str] | None = None) -> float:
     """One ``python -m runner`` job from the command line, in a fresh directory; the compiled
-    path unless ``overrides`` choose the engine."""
+    path unless ``overrides`` choose the engine. Its wall seconds; :func:`job_times` gives
+    the CPU seconds too."""
+    return job_times(overrides, env)[0]
+
+
+def job_times(overrides: list[str], env: dict[str, str] | None = None) -> tuple[float, float]:
+    """:func:`job_seconds`: wall and CPU seconds (the child's user + system) of the job."""
     if not any(item.startswith("sim.engine=") for item in overrides):
         overrides = ["sim.engine=compiled", *overrides]
     with tempfile.TemporaryDirectory(prefix="manip-bench-compiled-") as directory:
         command = [sys.executable, "-m", "runner", "task=tracking", *overrides,
                    f"hydra.run.dir={directory}/run"]  # fmt: skip
-        started = time.perf_counter()
+        started, cpu_started = time.perf_counter(), _child_cpu_seconds()
         done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True,
                               env=env)  # fmt: skip
-        elapsed = time.perf_counter() - started
+        elapsed, cpu = time.perf_counter() - started, _child_cpu_seconds() - cpu_started
     if done.returncode != 0:
         raise SystemExit(f"job failed: {' '.join(overrides)}: {done.stderr.strip()[-400:]}")
-    return elapsed
+    return elapsed, cpu
 
 
-def interleaved_jobs(sides: dict[str, list[str]], repeats: int) -> dict[str, float]:
+def interleaved_jobs(
+    sides: dict[str, list[str]], repeats: int, cpu: dict[str, float] | None = None
+) -> dict[str, float]:
+    """The best wall seconds of each side's job, the sides interleaved ``repeats`` times;
+    ``cpu``, if given, gets the best CPU seconds of each (under load they move less)."""
     job_seconds(next(iter(sides.values())))  # warm-up, untimed: the OS's file caches
     best = {name: math.inf for name in sides}
+    best_cpu = {name: math.inf for name in sides}
     for _ in range(repeats):
         for name, overrides in sides.items():
-            best[name] = min(best[name], job_seconds(overrides))
+            wall, used = job_times(overrides)
+            best[name] = min(best[name], wall)
+            best_cpu[name] = min(best_cpu[name], used)
+    if cpu is not None:
+        cpu.update(best_cpu)
     return best
 
 
@@ -251,13 +266,16 @@ def main() -> None:
                   "raise --steps or --repeats)")
         ratio_line(targets[kind], f"{label} job marginal / fused loop", marginal / per_floor,
                    "<= 4")  # fmt: skip
+    short_cpu: dict[str, float] = {}
     short = interleaved_jobs(
         {"short": ["sim.rollouts=1", f"sim.duration={10 * DT:g}", f"sim.dt={DT}"],
          "long": ["sim.rollouts=1", f"sim.duration={steps * DT:g}", f"sim.dt={DT}"]},
-        repeats,
+        repeats, short_cpu,
     )  # fmt: skip
+    cpu_ratio = short_cpu["long"] / short_cpu["short"]
     print(f"    one rollout: 10 steps {seconds(short['short'])}, {steps} steps "
-          f"{seconds(short['long'])}")  # fmt: skip
+          f"{seconds(short['long'])}; CPU {seconds(short_cpu['short'])}, "
+          f"{seconds(short_cpu['long'])}: {cpu_ratio:.2f}x")  # fmt: skip
     ratio_line("10d", f"1-rollout job {steps} / 10 steps", short["long"] / short["short"],
                "<= 1.5")  # fmt: skip
     compile_costs(args.quick or args.skip_compile, repeats)
