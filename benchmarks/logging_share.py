@@ -256,6 +256,13 @@ def main() -> None:
     args_parser.add_argument(
         "--job-override", action="append", default=[], help="extra override (repeatable)"
     )
+    args_parser.add_argument(
+        "--engine",
+        action="append",
+        choices=ENGINES,
+        default=None,
+        help="run only this engine's job (repeatable; default both: targets 5 and 5b)",
+    )
     args = args_parser.parse_args()
     rollouts = args.rollouts or (32 if args.quick else 1024)
     steps = args.steps or (50 if args.quick else 2000)
@@ -268,16 +275,17 @@ def main() -> None:
         f"sim.dt={DT}",
         *args.job_override,
     ]
-    configs = {engine: compose_config(*overrides, f"sim.engine={engine}") for engine in ENGINES}
+    engines = [engine for engine in ENGINES if engine in (args.engine or ENGINES)]
+    configs = {engine: compose_config(*overrides, f"sim.engine={engine}") for engine in engines}
     scratch = Path(tempfile.mkdtemp(prefix="manip-bench-logging-"))
     try:
         out = scratch / "job"
-        runs: dict[str, list] = {engine: [] for engine in ENGINES}
+        runs: dict[str, list] = {engine: [] for engine in engines}
         for _ in range(repeats):  # the engines interleaved, side by side
             for engine, cfg in configs.items():
                 shutil.rmtree(out, ignore_errors=True)  # else the job finds itself finished
                 runs[engine].append(run_with_phases(cfg, out))
-        for engine in ENGINES:
+        for engine in engines:
             phases, total = min(runs[engine], key=lambda run: run[1])
             print(f"job: {' '.join(overrides)} sim.engine={engine}; fastest of {repeats} runs")
             print_phases("phases", phases, total, INSIDE)
