@@ -8,7 +8,8 @@ from concurrent.futures import Executor, Future, wait
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from runner.disk import atomic_output, fsync_file, write_bytes_atomically
+from runner import disk
+from runner.disk import atomic_output, write_bytes_atomically
 
 if TYPE_CHECKING:  # pandas costs seconds to import; a bad-input run must not wait for it
     import numpy as np
@@ -177,7 +178,8 @@ class TableAppender:
             self._writer.close()
             self._writer = None
             if not self._failed:
-                fsync_file(self._path)  # atomic_output's own sync then finds nothing to write
+                # Through the module, as atomic_output syncs: one place to fail (or inject) it.
+                disk.fsync_file(self._path)  # the rename's own sync then finds nothing to write
 
     def close(self) -> None:
         self.finish()
