@@ -21,7 +21,7 @@ from pathlib import Path
 from types import ModuleType
 
 #: The modules whose functions are compiled, in the order they import each other.
-KERNEL_MODULES = ("plan", "layout", "chain", "linalg3", "laws", "engine")
+KERNEL_MODULES = ("plan", "layout", "chain", "linalg3", "pose", "laws", "engine")
 _PACKAGE = Path(__file__).resolve().parent
 
 

@@ -14,8 +14,10 @@ compiled and cached on its own: a job compiles or loads only its own. Per sample
    recorded as 0), ``speed_jump = ‖q̇_k − q̇_{k−1}‖ > speed_jump``;
 3. the statistics of :class:`runner.tasks.tracking.RolloutStatistics` (error norms, joint
    speed, ``σ_min``, the counts, the job's metric and Yoshikawa's ``w`` of ``J(q_k)``, the
-   states at the path's cycle ends and the flagged samples between them), accumulated in time
-   order; and, for the rollouts given a record slot, every ``decimation``-th sample;
+   states at the path's cycle ends and the flagged samples between them; under a pose task the
+   metric and ``w`` of ``J_L`` and the orientation error ``|wrap(φ_d − φ)|``, last and
+   largest), accumulated in time order; and, for the rollouts given a record slot, every
+   ``decimation``-th sample;
 4. explicit Euler ``q_{k+1} = q_k + Δt q̇_k`` or RK4
    ``q_{k+1} = q_k + Δt/6 (k₁ + 2k₂ + 2k₃ + k₄)``; a non-finite or unbounded
    (``|q| ≥`` :data:`manip.simulation.DIVERGENCE_BOUND`) result freezes the rollout
@@ -33,7 +35,7 @@ import types
 import numpy as np
 from numba import njit
 
-from manip.compiled import chain, laws
+from manip.compiled import chain, laws, pose
 from manip.compiled.layout import (
     AT_LIMIT,
     CYCLE_ENDS,
@@ -49,6 +51,10 @@ from manip.compiled.layout import (
     METRIC_SUM,
     NEAR_SINGULAR,
     NEAR_SINGULAR_STEPS,
+    ORIENTATION_LAST,
+    ORIENTATION_MAX,
+    PHI,
+    PHI_DESIRED,
     QDOT_MAX,
     SECONDARY,
     SECONDARY_FIRST,
@@ -68,7 +74,7 @@ from manip.compiled.layout import (
 
 @njit(cache=True)
 def _record(slot, row, q, qdot, x, y, reference, sigma, secondary, metric, yoshikawa,
-            error_norm, near, jump, limit, rec_q, rec_qdot, rec_x, rec_scalars,
+            error_norm, phi, phi_desired, near, jump, limit, rec_q, rec_qdot, rec_x, rec_scalars,
             rec_flags) -> None:  # fmt: skip
     for i in range(q.shape[0]):
         rec_q[row, slot, i] = q[i]
@@ -82,6 +88,8 @@ def _record(slot, row, q, qdot, x, y, reference, sigma, secondary, metric, yoshi
     rec_scalars[row, slot, METRIC] = metric
     rec_scalars[row, slot, YOSHIKAWA] = yoshikawa
     rec_scalars[row, slot, ERROR_NORM] = error_norm
+    rec_scalars[row, slot, PHI] = phi
+    rec_scalars[row, slot, PHI_DESIRED] = phi_desired
     rec_flags[row, slot, NEAR_SINGULAR] = near
     rec_flags[row, slot, SPEED_JUMP] = jump
     rec_flags[row, slot, AT_LIMIT] = limit
@@ -95,13 +103,15 @@ def _advance(rollout_first, rollout_stride, first, stop, steps, dt, rk4, speed_j
     ``rollout_first + rollout_stride``, …; see the module. ``command``, a global, is
     the law of the copy :func:`loop_of` made.
 
-    ``references: (stop − first, 3, 4 + 2n)`` the desired motion at ``t_k``, ``t_k + Δt/2``
-    and ``t_k + Δt``; ``q, previous_qdot: (R, n)``, ``alive, diverged_at: (R,)``, ``totals``,
-    ``counts``, ``cycle_q: (2, R, n)``, ``cycle_x: (2, R, 2)`` are updated in place;
+    ``references: (stop − first, 3, 4 + 2n)`` (``6 + 2n`` under a pose task, ``φ_d, φ̇_d``
+    last) the desired motion at ``t_k``, ``t_k + Δt/2`` and ``t_k + Δt``;
+    ``q, previous_qdot: (R, n)``, ``alive, diverged_at: (R,)``, ``totals``, ``counts``,
+    ``cycle_q: (2, R, n)``, ``cycle_x: (2, R, 2)`` are updated in place;
     ``slots: (R,)`` a rollout's column in the records ``rec_*: (K, S, ...)`` or −1.
     """
     count, n = q.shape
     tolerance = plan[3]
+    is_pose = plan[9]
     width = references.shape[2]
     for r in range(rollout_first, count, rollout_stride):
         # Everything a step touches is this rollout's own: a view of a shared array would
@@ -131,7 +141,7 @@ def _advance(rollout_first, rollout_stride, first, stop, steps, dt, rk4, speed_j
                 moment = (stage + 1) // 2
                 for i in range(width):
                     here[i] = references[k - first, moment, i]
-                sigma, x, y, secondary = command(  # noqa: F821 (the copy's global, loop_of)
+                sigma, x, y, secondary, phi = command(  # noqa: F821 (the copy's global, loop_of)
                     arm, plan, rollout_gain, rollout_null, rollout_secondary, point, here,
                     rates[stage], jac, work,
                 )
@@ -167,9 +177,19 @@ def _advance(rollout_first, rollout_stride, first, stop, steps, dt, rk4, speed_j
                 ex = here[0] - x
                 ey = here[1] - y
                 error_norm = math.sqrt(ex * ex + ey * ey)
-                lambda_max, determinant = chain.invariants(jac)
-                metric = chain.metric_of(metric_code, lambda_max, determinant)
-                yoshikawa = math.sqrt(determinant)
+                phi_desired = math.nan
+                if is_pose:
+                    # The singular values of J_L the law left (stage 0: at this state).
+                    metric = pose.metric_of(metric_code, work[13])
+                    yoshikawa = pose.metric_of(3, work[13])
+                    phi_desired = here[4 + 2 * n]
+                    orientation_error = abs(chain.wrap_angle(phi_desired - phi))
+                    row[ORIENTATION_LAST] = orientation_error
+                    row[ORIENTATION_MAX] = chain.maximum(row[ORIENTATION_MAX], orientation_error)
+                else:
+                    lambda_max, determinant = chain.invariants(jac)
+                    metric = chain.metric_of(metric_code, lambda_max, determinant)
+                    yoshikawa = math.sqrt(determinant)
                 if k == 0:
                     row[ERROR_FIRST] = error_norm
                     row[SECONDARY_FIRST] = secondary
@@ -208,8 +228,8 @@ def _advance(rollout_first, rollout_stride, first, stop, steps, dt, rk4, speed_j
                 slot = slots[r]
                 if slot >= 0 and k % decimation == 0:
                     _record(slot, k // decimation, state, qdot, x, y, here, sigma, secondary,
-                            metric, yoshikawa, error_norm, near, jump, limit, rec_q, rec_qdot,
-                            rec_x, rec_scalars, rec_flags)  # fmt: skip
+                            metric, yoshikawa, error_norm, phi, phi_desired, near, jump, limit,
+                            rec_q, rec_qdot, rec_x, rec_scalars, rec_flags)  # fmt: skip
                 if k == steps or not is_alive:
                     break
             if k == steps or not is_alive:

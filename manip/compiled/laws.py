@@ -16,8 +16,10 @@ With ``v = ẋ_d + K (x_d − x)`` (Siciliano et al., *Robotics*, 2009, §3.5, �
 - augmented ``q̇ = J_a⁻¹ [v; 0]``, ``J_a = [J; C]`` 3 x 3 (eq. 3.62).
 
 :data:`LAWS` holds one function per law; each writes ``q̇`` and the position Jacobian ``J(q)``
-and returns ``(σ_min, x, y, ‖e₂‖)``, ``σ_min`` of the Jacobian the law inverted (``J`` or
-``J_a``).
+and returns ``(σ_min, x, y, ‖e₂‖, φ)``, ``σ_min`` of the Jacobian the law inverted (``J`` or
+``J_a``). Under a pose task (every law but the augmented one) the same laws run on the 3 x n
+``J_L = [r; J / L]`` with ``v = (φ̇_d + K wrap(φ_d − φ), (ẋ_d + K (x_d − x)) / L)``
+(:mod:`manip.pose_tracking`, eq. T1; :mod:`manip.compiled.pose`).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-from manip.compiled import chain, linalg3
+from manip.compiled import chain, linalg3, pose
 from manip.compiled.plan import (
     AUGMENTED,
     DAMPED,
@@ -51,6 +53,7 @@ def scratch(n: int):
         np.empty(n), np.empty(n),  # a gradient or step, another
         np.empty((n, 2, n)), np.empty((n, 2, n)), np.empty((n, 2)),  # Hessian, its scratch, tails
         np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)),  # J_a and two 3 x 3 scratches
+        np.empty(3), np.empty((3, n)), np.empty((3, n)), np.empty(3),  # pose: σ, J_L, two more
     )  # fmt: skip
 
 
@@ -145,9 +148,46 @@ def _kinematics(arm, q, jac, work) -> tuple[float, float]:
 
 
 @njit(cache=True, inline="always")
+def _pose_kinematics(arm, plan, q, jac, work) -> tuple[float, float, float]:
+    """Under a pose task: ``J(q)`` into ``jac``, ``J_L`` (eq. P1) into ``work[14]`` and its
+    singular values into ``work[13]``; returns ``(x, y, φ)``, ``φ`` wrapped."""
+    x, y = _kinematics(arm, q, jac, work)
+    pose.pose_jacobian(jac, plan[11], plan[10], work[14])
+    pose.singular_values(work[14], work[15], work[13])
+    return x, y, chain.wrap_angle(pose.tip_angle(q, plan[11]))
+
+
+@njit(cache=True, inline="always")
+def _pose_velocity(plan, gain, reference, x, y, phi, n) -> tuple[float, float, float]:
+    """Eq. T1 of :mod:`manip.pose_tracking`: ``(φ̇_d + K wrap(φ_d − φ), (ẋ_d + K (x_d − x)) / L)``;
+    ``φ_d, φ̇_d`` are ``reference[4 + 2n]``, ``reference[5 + 2n]``."""
+    length = plan[10]
+    v0 = reference[5 + 2 * n] + gain * chain.wrap_angle(reference[4 + 2 * n] - phi)
+    v1 = (reference[2] + gain * (reference[0] - x)) / length
+    v2 = (reference[3] + gain * (reference[1] - y)) / length
+    return v0, v1, v2
+
+
+@njit(cache=True, inline="always")
+def _pose_damped_where_singular(plan, gain, reference, x, y, phi, qdot, work) -> float:
+    """``J_L⁺ v`` into ``qdot``, damped with ``λ = singular_tolerance`` where ``σ_min`` of
+    ``J_L`` is below it (after :func:`_pose_kinematics`); returns that ``σ_min``."""
+    v0, v1, v2 = _pose_velocity(plan, gain, reference, x, y, phi, qdot.shape[0])
+    sigma_min = work[13][2]
+    tolerance = plan[3]
+    damping = tolerance if sigma_min < tolerance else 0.0
+    pose.damped_apply(work[14], v0, v1, v2, damping, work[11], work[16], qdot)
+    return sigma_min
+
+
+@njit(cache=True, inline="always")
 def joint_space(arm, plan, gain, null_gain, secondary_gain, q, reference, qdot, jac, work):
     """``q̇ = q̇_d + K wrap(q_d − q)``; see :data:`LAWS` for the signature."""
-    x, y = _kinematics(arm, q, jac, work)
+    if plan[9]:
+        x, y, phi = _pose_kinematics(arm, plan, q, jac, work)
+    else:
+        x, y = _kinematics(arm, q, jac, work)
+        phi = math.nan
     revolute = arm[0]
     n = q.shape[0]
     for i in range(n):
@@ -155,26 +195,37 @@ def joint_space(arm, plan, gain, null_gain, secondary_gain, q, reference, qdot, 
         if revolute[i]:
             difference = chain.wrap_angle(difference)
         qdot[i] = reference[4 + n + i] + gain * difference
-    return chain.smallest_singular_value(jac), x, y, math.nan
+    if plan[9]:
+        return work[13][2], x, y, math.nan, phi
+    return chain.smallest_singular_value(jac), x, y, math.nan, math.nan
 
 
 @njit(cache=True, inline="always")
 def pseudoinverse(arm, plan, gain, null_gain, secondary_gain, q, reference, qdot, jac, work):
     """``q̇ = J⁺ v``, damped with ``λ = singular_tolerance`` where singular."""
+    if plan[9]:
+        x, y, phi = _pose_kinematics(arm, plan, q, jac, work)
+        sigma_min = _pose_damped_where_singular(plan, gain, reference, x, y, phi, qdot, work)
+        return sigma_min, x, y, math.nan, phi
     x, y = _kinematics(arm, q, jac, work)
     vx = reference[2] + gain * (reference[0] - x)
     vy = reference[3] + gain * (reference[1] - y)
-    return _damped_where_singular(jac, vx, vy, plan[3], qdot), x, y, math.nan
+    return _damped_where_singular(jac, vx, vy, plan[3], qdot), x, y, math.nan, math.nan
 
 
 @njit(cache=True, inline="always")
 def damped(arm, plan, gain, null_gain, secondary_gain, q, reference, qdot, jac, work):
     """``q̇ = Jᵀ (J Jᵀ + λ² I)⁻¹ v``."""
+    if plan[9]:
+        x, y, phi = _pose_kinematics(arm, plan, q, jac, work)
+        v0, v1, v2 = _pose_velocity(plan, gain, reference, x, y, phi, q.shape[0])
+        pose.damped_apply(work[14], v0, v1, v2, plan[4], work[11], work[16], qdot)
+        return work[13][2], x, y, math.nan, phi
     x, y = _kinematics(arm, q, jac, work)
     vx = reference[2] + gain * (reference[0] - x)
     vy = reference[3] + gain * (reference[1] - y)
     chain.damped_apply(jac, vx, vy, plan[4], qdot)
-    return chain.smallest_singular_value(jac), x, y, math.nan
+    return chain.smallest_singular_value(jac), x, y, math.nan, math.nan
 
 
 @njit(cache=True, inline="always")
@@ -193,14 +244,22 @@ def augmented(arm, plan, gain, null_gain, secondary_gain, q, reference, qdot, ja
     sigma_min = linalg3.smallest_singular_value(jac_a, determinant, work[11], work[12])
     if sigma_min < tolerance:
         linalg3.damped_solve(jac_a, vx, vy, tolerance, work[11], work[5], qdot)
-    return sigma_min, x, y, math.nan
+    return sigma_min, x, y, math.nan, math.nan
 
 
 @njit(cache=True, inline="always")
 def _primary_and_projector(arm, plan, gain, q, reference, qdot, jac, work):
     """The redundancy laws' first part: ``J⁺ v`` (damped where singular) into ``qdot`` and
     ``N`` of ``J`` (of the stand-in ``[I 0]`` where singular) into ``work[4]``; returns
-    ``(σ_min, x, y, regular)``."""
+    ``(σ_min, x, y, regular, φ)``. Under a pose task ``J`` is ``J_L`` and ``N`` is left unset
+    where singular (the laws skip the secondary motion there)."""
+    if plan[9]:
+        x, y, phi = _pose_kinematics(arm, plan, q, jac, work)
+        sigma_min = _pose_damped_where_singular(plan, gain, reference, x, y, phi, qdot, work)
+        regular = sigma_min >= plan[3]
+        if regular:
+            pose.null_space_projector(work[14], work[11], work[16], work[4])
+        return sigma_min, x, y, regular, phi
     x, y = _kinematics(arm, q, jac, work)
     vx = reference[2] + gain * (reference[0] - x)
     vy = reference[3] + gain * (reference[1] - y)
@@ -214,19 +273,21 @@ def _primary_and_projector(arm, plan, gain, q, reference, qdot, jac, work):
             else:
                 safe_jac[i, j] = 1.0 if i == j else 0.0
     chain.null_space_projector(safe_jac, work[4])
-    return sigma_min, x, y, regular
+    return sigma_min, x, y, regular, math.nan
 
 
 @njit(cache=True, inline="always")
 def null_space(arm, plan, gain, null_gain, secondary_gain, q, reference, qdot, jac, work):
     """``q̇ = J⁺ v ± k₀ (I − J⁺ J) ∇H``."""
-    sigma_min, x, y, regular = _primary_and_projector(arm, plan, gain, q, reference, qdot,
-                                                      jac, work)  # fmt: skip
+    sigma_min, x, y, regular, phi = _primary_and_projector(arm, plan, gain, q, reference,
+                                                           qdot, jac, work)  # fmt: skip
     if not regular:
-        return sigma_min, x, y, math.nan
-    safe_jac, projector, step, other = work[3], work[4], work[5], work[6]
+        return sigma_min, x, y, math.nan, phi
+    projector, step, other = work[4], work[5], work[6]
+    # The objectives are defined on the position Jacobian (under a pose task too).
+    objective_jac = jac if plan[9] else work[3]
     n = q.shape[0]
-    _objective_gradient(arm, plan, q, safe_jac, work, step)
+    _objective_gradient(arm, plan, q, objective_jac, work, step)
     sign = 1.0 if plan[1] == MANIPULABILITY else -1.0
     for i in range(n):
         other[i] = sign * null_gain * step[i]
@@ -235,14 +296,14 @@ def null_space(arm, plan, gain, null_gain, secondary_gain, q, reference, qdot, j
         for j in range(n):
             total += projector[i, j] * other[j]
         qdot[i] = qdot[i] + total
-    return sigma_min, x, y, math.nan
+    return sigma_min, x, y, math.nan, phi
 
 
 @njit(cache=True, inline="always")
 def task_priority(arm, plan, gain, null_gain, secondary_gain, q, reference, qdot, jac, work):
     """``q̇ = J⁺ v + (J₂ N)⁺ (v₂ − J₂ J⁺ v)`` or, robust, ``J⁺ v + N J₂⁺ v₂``."""
-    sigma_min, x, y, regular = _primary_and_projector(arm, plan, gain, q, reference, qdot,
-                                                      jac, work)  # fmt: skip
+    sigma_min, x, y, regular, phi = _primary_and_projector(arm, plan, gain, q, reference,
+                                                           qdot, jac, work)  # fmt: skip
     tolerance = plan[3]
     n = q.shape[0]
     # The second Jacobian slot holds J₂ (the stand-in Jacobian is no longer needed).
@@ -250,7 +311,7 @@ def task_priority(arm, plan, gain, null_gain, secondary_gain, q, reference, qdot
     e0, e1, m = _secondary(arm, plan, q, jac2, work)
     secondary_error = math.sqrt(e0 * e0 + e1 * e1) if m == 2 else math.sqrt(e0 * e0)
     if not regular:
-        return sigma_min, x, y, secondary_error
+        return sigma_min, x, y, secondary_error, phi
     v0 = secondary_gain * e0
     v1 = secondary_gain * e1
     if plan[2]:  # robust: N J₂⁺ v₂
@@ -282,13 +343,15 @@ def task_priority(arm, plan, gain, null_gain, secondary_gain, q, reference, qdot
             _damped_apply(projected, 1, r0, 0.0, tolerance, step)
     for i in range(n):
         qdot[i] = qdot[i] + step[i]
-    return sigma_min, x, y, secondary_error
+    return sigma_min, x, y, secondary_error, phi
 
 
 #: The law of each :mod:`manip.compiled.plan` code, inlined into a loop of its own
 #: (:func:`manip.compiled.engine.loop_of`). Signature: ``(arm, plan, gain, null_gain,
-#: secondary_gain, q, reference, qdot, jac, work) -> (σ_min, x, y, ‖e₂‖)``: ``q̇`` at
+#: secondary_gain, q, reference, qdot, jac, work) -> (σ_min, x, y, ‖e₂‖, φ)``: ``q̇`` at
 #: ``q: (n,)`` into ``qdot``, ``J(q)`` into ``jac``; ``reference`` ``(x_d, y_d, ẋ_d, ẏ_d,
-#: q_d..., q̇_d...)`` at this instant; ``‖e₂‖`` is NaN for a law without a secondary task.
+#: q_d..., q̇_d...)`` at this instant (then ``φ_d, φ̇_d`` under a pose task); ``‖e₂‖`` is NaN
+#: for a law without a secondary task, ``φ`` NaN for the position task. Under a pose task
+#: (``plan[9]``) ``σ_min`` is that of ``J_L``, whose singular values are left in ``work[13]``.
 LAWS = {JOINT_SPACE: joint_space, PSEUDOINVERSE: pseudoinverse, DAMPED: damped,
         AUGMENTED: augmented, NULL_SPACE: null_space, TASK_PRIORITY: task_priority}  # fmt: skip

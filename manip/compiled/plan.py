@@ -11,6 +11,11 @@ law on a square Jacobian), :data:`DAMPED`, :data:`NULL_SPACE` (objectives
 (secondary tasks :data:`LINK_ANGLE`, :data:`LINK_TIP`, both forms) and :data:`AUGMENTED`
 (three joints, one constraint row: the closed-form 3 x 3 path of
 :meth:`manip.controllers.Augmented._solve_3x3`).
+
+Under a pose task (:class:`manip.pose_tracking.PoseTask`, ``task_rows=3``) every law but
+:data:`AUGMENTED` runs on the 3 x n homogenised Jacobian ``J_L`` of :mod:`manip.pose` (eq. P1)
+of a revolute chain: the plan then carries the orientation row ``∂φ/∂q`` and the task's
+characteristic length ``L``.
 """
 
 from __future__ import annotations
@@ -32,6 +37,8 @@ from manip.controllers import (
 )
 from manip.metrics import METRICS
 from manip.objectives import JointCentring, JointLimitDistance, Manipulability
+from manip.pose import orientation_row
+from manip.pose_tracking import PoseTask
 from manip.secondary import LinkAngle, LinkTip
 from manip.simulation import INTEGRATORS
 
@@ -88,7 +95,8 @@ class Plan:
     ``gain, null_gain, secondary_gain: (R,)``; ``tolerance`` (``singular_tolerance``),
     ``damping`` (dls); ``weights: (n,)`` (objective), ``link`` and ``target: (2,)``
     (secondary task; a link angle's in ``target[0]``), ``row: (n,)`` (a link angle's
-    ``∂φ_k/∂q``, or the augmented constraint row).
+    ``∂φ_k/∂q``, or the augmented constraint row); under a pose task ``pose``, the
+    ``characteristic_length`` ``L`` and ``orientation_row`` ``∂φ/∂q: (n,)``.
     """
 
     law: int
@@ -104,21 +112,33 @@ class Plan:
     target: np.ndarray
     row: np.ndarray
     needs_joint_reference: bool
+    pose: bool = False
+    characteristic_length: float = 1.0
+    orientation_row: np.ndarray | None = None
 
     def as_tuple(self) -> tuple:
+        row = self.orientation_row if self.orientation_row is not None else np.zeros(len(self.row))
         return (self.law, self.variant, self.robust, self.tolerance, self.damping,
-                self.weights, self.link, self.target, self.row)  # fmt: skip
+                self.weights, self.link, self.target, self.row, self.pose,
+                float(self.characteristic_length),
+                np.ascontiguousarray(row, dtype=float))  # fmt: skip
 
 
 def _per_rollout(value: float | np.ndarray, count: int) -> np.ndarray:
     return np.ascontiguousarray(np.broadcast_to(np.asarray(value, dtype=float), (count,)))
 
 
-def plan_for(arm: Arm, controller: Controller, integrator: str, count: int) -> Plan | None:
+def plan_for(
+    arm: Arm, controller: Controller, integrator: str, count: int,
+    task: PoseTask | None = None,
+) -> Plan | None:  # fmt: skip
     """The kernels' parameters of ``controller`` on ``arm``, or ``None`` if no kernel fits
     (a class the kernels do not implement, an augmented Jacobian other than 3 x 3, an unknown
-    integrator). ``count`` rollouts (the per-rollout gains)."""
+    integrator; under the pose ``task``, a chain with a prismatic joint or the augmented law).
+    ``count`` rollouts (the per-rollout gains)."""
     if integrator not in INTEGRATORS:
+        return None
+    if task is not None and (kind_is_position_only(controller) or "P" in arm.joints):
         return None
     kind = type(controller)
     n = arm.dof
@@ -174,9 +194,21 @@ def plan_for(arm: Arm, controller: Controller, integrator: str, count: int) -> P
         target=target,
         row=row,
         needs_joint_reference=controller.needs_joint_reference,
+        pose=task is not None,
+        characteristic_length=1.0 if task is None else task.characteristic_length,
+        orientation_row=None if task is None else orientation_row(arm),
     )
 
 
-def supports(arm: Arm, controller: Controller, integrator: str) -> bool:
-    """Whether a compiled kernel runs ``controller`` on ``arm`` with ``integrator``."""
-    return plan_for(arm, controller, integrator, 1) is not None
+def kind_is_position_only(controller: Controller) -> bool:
+    """A law the kernels run on the position task alone (the augmented Jacobian, or a class
+    that does not follow a pose)."""
+    return type(controller) is Augmented or not type(controller).handles_pose
+
+
+def supports(
+    arm: Arm, controller: Controller, integrator: str, task: PoseTask | None = None
+) -> bool:
+    """Whether a compiled kernel runs ``controller`` on ``arm`` with ``integrator`` (under the
+    pose ``task`` if given)."""
+    return plan_for(arm, controller, integrator, 1, task) is not None

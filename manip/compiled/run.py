@@ -22,7 +22,10 @@ from manip.compiled.plan import METRIC_CODES, TASK_PRIORITY, Plan, arm_arrays, p
 from manip.controllers import Controller
 from manip.errors import ManipError
 from manip.linalg import damped_pseudoinverse_apply
-from manip.metrics import metric_function, singular_values
+from manip.metrics import metric_function, singular_values, task_singular_values
+from manip.pose import pose_jacobian
+from manip.pose_tracking import PoseTask
+from manip.pose_workspace import pose_inverse_kinematics
 from manip.simulation import DIVERGENCE_BOUND, INTEGRATORS, Rollouts, simulated_steps
 from manip.trajectories import Trajectory
 
@@ -60,23 +63,62 @@ def joint_references(
     return q_desired, qdot_desired
 
 
+def pose_joint_references(
+    arm: Arm, trajectory: Trajectory, task: PoseTask, times: np.ndarray, elbow: str,
+    tolerance: float,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """``q_d, q̇_d: (T, n)`` of a 3R arm at ``times: (T,)`` under a pose task:
+    :func:`manip.pose_tracking.pose_joint_reference` for many instants at once (the closed-form
+    pose IK on ``elbow``'s branch, ``q̇_d = J(q_d)⁻¹ (φ̇_d, ẋ_d)`` where regular, else the
+    central difference of the IK along the path)."""
+    branch = 0 if elbow == "up" else 1
+
+    def ik(at: np.ndarray) -> np.ndarray:
+        phi, _ = task.desired(trajectory, at)
+        return pose_inverse_kinematics(arm, trajectory.position(at), phi)[0][:, branch]
+
+    q_desired = ik(times)
+    jacobian = pose_jacobian(arm, q_desired)
+    regular = task_singular_values(jacobian)[:, -1] >= tolerance
+    qdot_desired = np.empty_like(q_desired)
+    if regular.any():
+        _, rate = task.desired(trajectory, times[regular])
+        target = np.concatenate([rate[:, None], trajectory.velocity(times[regular])], axis=-1)
+        qdot_desired[regular] = np.linalg.solve(jacobian[regular], target[..., None])[..., 0]
+    if not regular.all():
+        irregular = times[~regular]
+        step = 1e-6 * trajectory.period
+        qdot_desired[~regular] = wrap_angle(ik(irregular + step) - ik(irregular - step)) / (
+            2.0 * step
+        )
+    return q_desired, qdot_desired
+
+
 def _references(
     arm: Arm, trajectory: Trajectory, plan: Plan, elbow: str, times: np.ndarray, dt: float,
-    rk4: bool,
+    rk4: bool, task: PoseTask | None = None,
 ) -> np.ndarray:  # fmt: skip
     """``(T, 3, 4 + 2n)``: ``x_d, ẋ_d`` (and ``q_d, q̇_d``) at ``t``, ``t + Δt/2``, ``t + Δt``
-    (the last two for RK4 only)."""
+    (the last two for RK4 only); ``(T, 3, 6 + 2n)`` under a pose ``task``, with ``φ_d, φ̇_d``."""
     n = arm.dof
-    references = np.zeros((len(times), 3, 4 + 2 * n))
+    references = np.zeros((len(times), 3, 4 + 2 * n + (2 if task is not None else 0)))
     for stage, stage_times in enumerate((times, times + 0.5 * dt, times + dt)[: 3 if rk4 else 1]):
         references[:, stage, 0:2] = trajectory.position(stage_times)
         references[:, stage, 2:4] = trajectory.velocity(stage_times)
+        if task is not None:
+            phi, phidot = task.desired(trajectory, stage_times)
+            references[:, stage, 4 + 2 * n] = phi
+            references[:, stage, 5 + 2 * n] = phidot
         if plan.needs_joint_reference:
-            q_desired, qdot_desired = joint_references(
-                arm, trajectory, stage_times, elbow, plan.tolerance
+            q_desired, qdot_desired = (
+                joint_references(arm, trajectory, stage_times, elbow, plan.tolerance)
+                if task is None
+                else pose_joint_references(
+                    arm, trajectory, task, stage_times, elbow, plan.tolerance
+                )
             )
             references[:, stage, 4 : 4 + n] = q_desired
-            references[:, stage, 4 + n :] = qdot_desired
+            references[:, stage, 4 + n : 4 + 2 * n] = qdot_desired
     return references
 
 
@@ -123,12 +165,13 @@ def run(
     recorded: Sequence[int] = (),
     decimation: int = 1,
     progress: Callable[[int, int], None] | None = None,
+    task: PoseTask | None = None,
 ) -> CompiledRun:
     """Simulate every row of ``q_initial: (R, n)`` as :func:`manip.simulation.simulate_blocks`
     does, keeping the statistics of every rollout and the series of the rollouts ``recorded``
     (every ``decimation``-th sample); ``metric`` is the job's metric of ``J(q)``,
-    ``cycle_steps`` the path's period in steps (``None``: no cycle statistics). Raises
-    :class:`NoKernelError` where no kernel fits."""
+    ``cycle_steps`` the path's period in steps (``None``: no cycle statistics); ``task`` a pose
+    task (None: the position). Raises :class:`NoKernelError` where no kernel fits."""
     if not dt > 0:
         raise ManipError(f"sim.dt: {dt} must be > 0")
     if not duration >= dt:
@@ -136,16 +179,20 @@ def run(
     if integrator not in INTEGRATORS:
         raise ManipError(f"sim.integrator: {integrator!r} is not one of {INTEGRATORS}")
     metric_function(metric)
-    controller.check(arm)
+    if task is None:
+        controller.check(arm)
+    else:
+        controller.check_task(arm, task_rows=3)
     q = np.array(np.atleast_2d(q_initial), dtype=float)
     if q.shape[-1] != arm.dof:
         raise ManipError(f"q_initial: {q.shape[-1]} coordinates, arm has {arm.dof} joints")
     count, n = q.shape
-    plan = plan_for(arm, controller, integrator, count)
+    plan = plan_for(arm, controller, integrator, count, task)
     if plan is None:
         raise NoKernelError(
             f"sim.engine: no compiled kernel for controller {type(controller).__name__} "
             f"with integrator {integrator!r} on arm {arm.name or arm.joints}"
+            + (" under task_space=pose" if task is not None else "")
         )
     engine = load_engine()
     steps = simulated_steps(dt, duration)
@@ -192,7 +239,7 @@ def run(
             stop = min(first + per_call, steps + 1)
             if progress is not None:
                 progress(first, steps + 1)
-            references = _references(arm, trajectory, plan, elbow, t[first:stop], dt, rk4)
+            references = _references(arm, trajectory, plan, elbow, t[first:stop], dt, rk4, task)
             if pool is None:
                 advance(0, first, stop, references)
             else:
@@ -224,6 +271,7 @@ def run(
         secondary_error=(
             rec_scalars[..., layout.SECONDARY] if plan.law == TASK_PRIORITY else None
         ),
+        **_orientation_series(rec_scalars, task is not None),
     )
     derived = {
         "metric": rec_scalars[..., layout.METRIC],
@@ -245,6 +293,19 @@ def run(
     )
 
 
+def _orientation_series(scalars: np.ndarray, pose: bool) -> dict[str, np.ndarray | None]:
+    """The recorded tip angle, its desired value and ``wrap(φ_d − φ)`` under a pose task (as
+    :class:`manip.simulation.Rollouts` has them), else None."""
+    if not pose:
+        return {"orientation": None, "orientation_desired": None, "orientation_error": None}
+    phi, phi_desired = scalars[..., layout.PHI], scalars[..., layout.PHI_DESIRED]
+    return {
+        "orientation": phi,
+        "orientation_desired": phi_desired,
+        "orientation_error": wrap_angle(phi_desired - phi),
+    }
+
+
 def simulate(
     arm: Arm,
     trajectory: Trajectory,
@@ -255,10 +316,11 @@ def simulate(
     integrator: str = "euler",
     speed_jump: float = 5.0,
     progress: Callable[[int, int], None] | None = None,
+    task: PoseTask | None = None,
 ) -> Rollouts:
     """:func:`manip.simulation.simulate` on the compiled path: every sample of every rollout."""
     count = len(np.atleast_2d(q_initial))
     return run(
         arm, trajectory, controller, q_initial, dt, duration, integrator, speed_jump,
-        recorded=range(count), progress=progress,
+        recorded=range(count), progress=progress, task=task,
     ).recorded  # fmt: skip
