@@ -176,12 +176,16 @@ def damped_pseudoinverse_apply_rows(
 
 def _null_space_projector(jacobian: np.ndarray) -> np.ndarray:
     """``N = I − J⁺ J`` of a full-rank ``J: (R, m, n)`` (Siciliano et al. 2009, eq. 3.50): the
-    closed form for ``m = 2``, batched LAPACK for a pose task's three rows."""
+    closed form for ``m = 2``; for a pose task's three rows ``(J Jᵀ)⁻¹ J`` column by column by
+    Cramer's rule (:func:`manip.linalg3.solve`, as accurate as LU on a 3 x 3 and what the
+    compiled kernels repeat sum for sum)."""
     if jacobian.shape[-2] == 2:
         return null_space_projector(jacobian)
-    transpose = np.swapaxes(jacobian, -1, -2)
+    transpose = np.swapaxes(jacobian, -1, -2)  # (R, n, 3)
     gram = ordered_matmul(jacobian, transpose)  # (R, 3, 3)
-    return np.eye(jacobian.shape[-1]) - ordered_matmul(transpose, np.linalg.solve(gram, jacobian))
+    # Row j of ``solved`` is G⁻¹ J_{:,j}.
+    solved = solve3(np.broadcast_to(gram[..., None, :, :], (*transpose.shape, 3)), transpose)
+    return np.eye(jacobian.shape[-1]) - ordered_matmul(transpose, np.swapaxes(solved, -1, -2))
 
 
 def _task_jacobian(
@@ -196,7 +200,9 @@ def _task_jacobian(
         return position, x, None, position
     row = orientation_row(arm)
     jacobian = homogenise(position, row, reference.characteristic_length)
-    return jacobian, x, wrap_angle(q @ row), position
+    # φ = r · q summed joint by joint in order (BLAS's order is its own): the compiled kernels
+    # repeat it to the bit.
+    return jacobian, x, wrap_angle(ordered_matvec(row[None, :], q)[..., 0]), position
 
 
 @dataclass(frozen=True)
