@@ -163,16 +163,13 @@ class TrackingTask(TaskKind):
         )
         controller = controller_config.build(arm)
         check_fits(lambda a: controller.check_task(a, 3 if pose else 2), arm)
+        kernel_task = PoseTask(orientation) if orientation is not None and pose else None
         require(
-            not pose or sim.engine != "compiled",
-            "sim.engine: compiled has no kernel for task_space=pose yet; allowed: auto or "
-            "reference (both run the NumPy reference under pose)",
-        )
-        require(
-            sim.engine != "compiled" or supports(arm, controller, sim.integrator),
+            sim.engine != "compiled" or supports(arm, controller, sim.integrator, kernel_task),
             f"sim.engine: no compiled kernel for controller {type(controller).__name__} with "
-            f"sim.integrator={sim.integrator}; allowed: auto or reference",
-        )
+            f"sim.integrator={sim.integrator}{' under task_space=pose' if pose else ''}; "
+            "allowed: auto or reference",
+        )  # fmt: skip
         trajectory = trajectory_config.build(arm)
         elbow = controller_config.reference_elbow or sim.elbow
         try:

@@ -16,6 +16,8 @@ from manip.arm import Arm
 from manip.compiled import CompiledRun, run, supports
 from manip.compiled import layout as columns
 from manip.controllers import Controller
+from manip.pose import orientation_row
+from manip.pose_tracking import PoseTask
 from runner.specs import TrackingSpec
 from runner.tasks.tracking import (
     Progress,
@@ -46,14 +48,15 @@ def reference_seconds(samples: int, rollouts: int) -> float:
 
 
 def resolved_engine(
-    engine: str, arm: Arm, controller: Controller, integrator: str, samples: int, rollouts: int
-) -> str:
+    engine: str, arm: Arm, controller: Controller, integrator: str, samples: int, rollouts: int,
+    task: PoseTask | None = None,
+) -> str:  # fmt: skip
     """``"compiled"`` or ``"reference"``: what ``sim.engine`` runs for this controller and a
-    job of ``samples`` samples of ``rollouts`` rollouts. ``reference`` and ``compiled`` are
-    what they say (``runner.build`` rejects ``compiled`` where no kernel fits); ``auto`` (the
-    default) is compiled where a kernel fits and the job is long enough to gain from it
-    (:data:`AUTO_MIN_REFERENCE_SECONDS`), else the reference."""
-    if engine == "reference" or not supports(arm, controller, integrator):
+    job of ``samples`` samples of ``rollouts`` rollouts (under the pose ``task`` if given).
+    ``reference`` and ``compiled`` are what they say (``runner.build`` rejects ``compiled``
+    where no kernel fits); ``auto`` (the default) is compiled where a kernel fits and the job
+    is long enough to gain from it (:data:`AUTO_MIN_REFERENCE_SECONDS`), else the reference."""
+    if engine == "reference" or not supports(arm, controller, integrator, task):
         return "reference"
     if engine == "compiled":
         return "compiled"
@@ -67,13 +70,17 @@ def _run(spec: TrackingSpec, q_initial: np.ndarray, recorded, progress) -> Compi
         spec.arm, spec.trajectory, spec.controller, q_initial, sim.dt, sim.duration,
         sim.integrator, sim.speed_jump, metric=spec.metric, cycle_steps=cycle_steps(spec),
         recorded=recorded, decimation=spec.recording.decimation, progress=progress,
+        task=spec.pose_task,
     )  # fmt: skip
 
 
 def statistics_of(spec: TrackingSpec, result: CompiledRun) -> RolloutStatistics:
     """The compiled run's totals as the :class:`RolloutStatistics` the blocks would give."""
     count = len(result.status)
-    statistics = RolloutStatistics(count, spec.arm.is_revolute, cycle_steps(spec))
+    pose = spec.pose_task is not None
+    statistics = RolloutStatistics(
+        count, spec.arm.is_revolute, cycle_steps(spec), orientation_row(spec.arm) if pose else None
+    )
     totals, counts = result.totals, result.counts
     statistics.samples = result.samples
     statistics.first["error"] = totals[:, columns.ERROR_FIRST]
@@ -97,6 +104,9 @@ def statistics_of(spec: TrackingSpec, result: CompiledRun) -> RolloutStatistics:
         statistics.first["secondary_error"] = totals[:, columns.SECONDARY_FIRST]
         statistics.last["secondary_error"] = totals[:, columns.SECONDARY_LAST]
         statistics.largest["secondary_error"] = totals[:, columns.SECONDARY_MAX]
+    if pose:
+        statistics.last["orientation_error"] = totals[:, columns.ORIENTATION_LAST]
+        statistics.largest["orientation_error"] = totals[:, columns.ORIENTATION_MAX]
     ends = int(counts[0, columns.CYCLE_ENDS]) if count else 0  # the same for every rollout
     statistics.cycle_ends = [(result.cycle_q[i], result.cycle_x[i]) for i in range(2 - ends, 2)]
     if count and counts[0, columns.LAST_CYCLE_SINGULAR] >= 0:
@@ -149,13 +159,12 @@ def compute_by_engine(spec: TrackingSpec, *, progress=None) -> TrackingResult:
     """The tracking result of ``spec`` by the engine ``sim.engine`` resolves to: the compiled
     kernels (:func:`compute_compiled`) or the NumPy library (:func:`runner.tasks.tracking.
     compute`)."""
-    if spec.pose_task is not None:  # no pose kernels: the NumPy reference, whatever auto weighs
-        return compute(spec, progress=progress)
     sim = spec.sim
     samples = round(sim.duration / sim.dt) + 1
     engine = resolved_engine(
-        sim.engine, spec.arm, spec.controller, sim.integrator, samples, sim.rollouts
-    )
+        sim.engine, spec.arm, spec.controller, sim.integrator, samples, sim.rollouts,
+        spec.pose_task,
+    )  # fmt: skip
     if engine == "compiled":
         return compute_compiled(spec, initial_configurations(spec), progress)
     return compute(spec, progress=progress)

@@ -1,8 +1,9 @@
 """The compiled path (manip.compiled) against the NumPy reference (manip.simulation), per step.
 
 Every controller, null-space objective, secondary task (both task-priority forms) and both
-integrators, on regular, near-singular, diverging and joint-limited rollouts: every recorded
-series to 1e-12, the flags, statuses and divergence steps exactly. In a fresh cache the first
+integrators, on regular, near-singular, diverging and joint-limited rollouts, under the
+position task and the pose task (``task_space=pose``): every recorded series to 1e-12, the
+flags, statuses and divergence steps exactly. In a fresh cache the first
 test of each law compiles that law's loop (see benchmarks/README.md for the cost); later runs
 load them.
 """
@@ -23,6 +24,13 @@ from manip.controllers import (
 )
 from manip.cycles import steps_per_cycle
 from manip.metrics import metric_values
+from manip.pose import homogenise, orientation_row
+from manip.pose_tracking import (
+    ConstantOrientation,
+    PoseTask,
+    TangentOrientation,
+    pose_configurations_reaching,
+)
 from manip.secondary import LinkAngle, LinkTip
 from manip.simulation import configurations_reaching
 from manip.simulation import simulate as reference_simulate
@@ -41,12 +49,14 @@ def assert_same_rollouts(compiled, reference, tolerance=1e-12):
         )  # fmt: skip
     for name in EXACT_FIELDS:
         np.testing.assert_array_equal(getattr(compiled, name), getattr(reference, name), name)
-    if reference.secondary_error is None:
-        assert compiled.secondary_error is None
-    else:
-        np.testing.assert_allclose(
-            compiled.secondary_error, reference.secondary_error, rtol=tolerance, atol=tolerance
-        )
+    for name in ("secondary_error", "orientation", "orientation_desired", "orientation_error"):
+        if getattr(reference, name) is None:
+            assert getattr(compiled, name) is None, name
+        else:
+            np.testing.assert_allclose(
+                getattr(compiled, name), getattr(reference, name), rtol=tolerance,
+                atol=tolerance, err_msg=name,
+            )  # fmt: skip
 
 
 def starts(arm, path, count, spread=0.1, seed=0):
@@ -119,6 +129,108 @@ CASES = {
     "augmented stretched": (rrr_arm(), Augmented(gain=5.0, singular_tolerance=0.05),
                             RRR_STRETCHED),
 }  # fmt: skip
+
+
+RRRR = Arm("RRRR", (1.0, 1.0, 0.5, 0.5))
+RRRRR = Arm("RRRRR", (1.0, 1.0, 0.5, 0.5, 0.3))
+POSE_PATH = circle((1.5, 0.5), 0.4, period=2.0)
+#: The RRRR arm's wrist at 2.45 of the first three links' 2.5 at x = 2.9: near-singular.
+POSE_STRETCHED = circle((2.45, 0.0), 0.45, period=2.0)
+AT_0_3 = PoseTask(ConstantOrientation(0.3))
+LEVEL = PoseTask(ConstantOrientation(0.0))
+TANGENT = PoseTask(TangentOrientation(0.2), characteristic_length=0.8)
+
+POSE_CASES = {
+    "joint_space": (rrr_arm(), JointSpace(gain=5.0), POSE_PATH, AT_0_3),
+    "joint_space down": (rrr_arm(), JointSpace(gain=5.0, elbow="down"), POSE_PATH, AT_0_3),
+    "task_space": (rrr_arm(), TaskSpace(gain=5.0), POSE_PATH, AT_0_3),
+    "pseudoinverse rrr stretched": (rrr_arm(), Pseudoinverse(gain=5.0, singular_tolerance=0.3),
+                                    circle((2.1, 0.0), 0.6, period=2.0), AT_0_3),
+    "pseudoinverse rrrr tangent": (RRRR, Pseudoinverse(gain=5.0), POSE_PATH, TANGENT),
+    "pseudoinverse rrrr absolute": (Arm("RRRR", (1.0, 1.0, 0.5, 0.5), angle_convention="absolute"),
+                                    Pseudoinverse(gain=5.0), POSE_PATH, TANGENT),
+    "pseudoinverse rrrr stretched": (RRRR, Pseudoinverse(gain=5.0, singular_tolerance=0.3),
+                                     POSE_STRETCHED, LEVEL),
+    "dls rrr": (rrr_arm(), DampedLeastSquares(gain=5.0), POSE_PATH, AT_0_3),
+    "dls rrrr": (RRRR, DampedLeastSquares(gain=5.0, damping=0.1), POSE_PATH, TANGENT),
+    "nullspace potential": (RRRR, NullSpace(gain=5.0), POSE_PATH, TANGENT),
+    "nullspace potential stretched": (RRRR, NullSpace(gain=5.0, singular_tolerance=0.3),
+                                      POSE_STRETCHED, LEVEL),
+    "nullspace manipulability": (RRRR, NullSpace(gain=5.0, objective="manipulability"),
+                                 POSE_PATH, AT_0_3),
+    "nullspace joint_limits": (
+        Arm("RRRR", (1.0, 1.0, 0.5, 0.5), limits=((-3.0, 3.0),) + ((-2.5, 2.5),) * 3),
+        NullSpace(gain=5.0, potential_gain=5.0, objective="joint_limits"), POSE_PATH, AT_0_3),
+    "task_priority link_angle": (RRRRR, TaskPriority(gain=5.0, secondary=LinkAngle(2, (0.8,))),
+                                 POSE_PATH, AT_0_3),
+    "task_priority link_angle robust": (
+        RRRR, TaskPriority(gain=5.0, secondary=LinkAngle(3, (0.5,)), robust=True), POSE_PATH,
+        TANGENT),
+    "task_priority link_tip conflicting": (
+        RRRRR, TaskPriority(gain=5.0, secondary=LinkTip(2, (1.0, 1.0))), POSE_PATH, AT_0_3),
+    "task_priority link_tip robust": (
+        RRRRR, TaskPriority(gain=5.0, secondary=LinkTip(2, (1.0, 1.0)), robust=True), POSE_PATH,
+        TANGENT),
+}  # fmt: skip
+
+
+def pose_starts(arm, path, task, count, spread=0.1, seed=0):
+    """``count`` starts at the path's first pose, offset at random by up to ``spread``."""
+    rng = np.random.default_rng(seed)
+    phi, _ = task.desired(path, np.asarray(0.0))
+    q = pose_configurations_reaching(arm, (float(phi), *path.position(0.0)), count, rng)
+    return q + rng.uniform(-spread, spread, q.shape)
+
+
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+@pytest.mark.parametrize("case", list(POSE_CASES))
+def test_compiled_pose_rollouts_equal_the_reference_per_step(case, integrator):
+    arm, controller, path, task = POSE_CASES[case]
+    assert supports(arm, controller, integrator, task)
+    q0 = pose_starts(arm, path, task, 4)
+    reference = reference_simulate(arm, path, controller, q0, 0.01, 2.0, integrator, task=task)
+    compiled = simulate(arm, path, controller, q0, 0.01, 2.0, integrator, task=task)
+    assert_same_rollouts(compiled, reference)
+
+
+def test_the_singular_pose_cases_do_flag_singular_steps():
+    for case in [name for name in POSE_CASES if "stretched" in name or "conflicting" in name]:
+        arm, controller, path, task = POSE_CASES[case]
+        q0 = pose_starts(arm, path, task, 4)
+        rollouts = simulate(arm, path, controller, q0, 0.01, 2.0, task=task)
+        assert rollouts.singular.any(), case
+
+
+def test_pose_statistics_equal_those_of_the_reference_series():
+    arm, controller, path, task = POSE_CASES["nullspace potential"]
+    q0 = pose_starts(arm, path, task, 3, spread=0.3)
+    reference = reference_simulate(arm, path, controller, q0, 0.01, 2.0, task=task)
+    result = run(arm, path, controller, q0, 0.01, 2.0, metric="condition", recorded=[2],
+                 task=task)  # fmt: skip
+    totals = result.totals
+    orientation = np.abs(reference.orientation_error)
+    np.testing.assert_allclose(totals[:, layout.ORIENTATION_LAST], orientation[-1], atol=1e-12)
+    np.testing.assert_allclose(
+        totals[:, layout.ORIENTATION_MAX], orientation.max(axis=0), atol=1e-12
+    )
+    jacobian = homogenise(arm.jacobian(reference.q), orientation_row(arm), 0.8)
+    values = metric_values(jacobian, ["condition", "yoshikawa"])
+    np.testing.assert_allclose(
+        totals[:, layout.METRIC_SUM], values["condition"].sum(axis=0), rtol=1e-12
+    )
+    np.testing.assert_allclose(
+        totals[:, layout.YOSHIKAWA_MIN], values["yoshikawa"].min(axis=0), rtol=1e-12
+    )
+    np.testing.assert_allclose(
+        result.derived["metric"][:, 0], values["condition"][:, 2], rtol=1e-12
+    )
+
+
+def test_no_pose_kernel_for_the_augmented_law_or_a_prismatic_joint():
+    assert not supports(rrr_arm(), Augmented(), "euler", AT_0_3)
+    rrp = Arm("RRP", (1.0, 1.0, 0.5), limits=((-3.0, 3.0), (-3.0, 3.0), (0.0, 0.5)))
+    assert not supports(rrp, Pseudoinverse(), "euler", AT_0_3)
+    assert supports(rrr_arm(), Pseudoinverse(), "rk4", AT_0_3)
 
 
 @pytest.mark.parametrize("integrator", ["euler", "rk4"])

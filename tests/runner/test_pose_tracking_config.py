@@ -132,10 +132,6 @@ def _check_tip_frames(result, tmp_path):
             r"^trajectory.orientation: tangent needs a path that never stops",
         ),
         (
-            [*POSE, "sim.engine=compiled"],
-            r"^sim.engine: compiled has no kernel for task_space=pose",
-        ),
-        (
             ["task=tracking", "arm=rrr", "objective=orientation_error_final"],
             r"^objective: 'orientation_error_final' is a column of task_space=pose jobs only",
         ),

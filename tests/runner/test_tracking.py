@@ -156,6 +156,12 @@ ENGINE_CASES = [
     ["arm=rrr", "arm.joints=RRRR", "arm.lengths=[1,1,0.5,0.5]", "controller=task_priority",
      "controller.secondary=link_tip",
      "controller.secondary_link=1", "controller.secondary_target=[0.5,0.5]"],
+    ["arm=rrr", "task_space=pose", "characteristic_length=0.7", "controller=pseudoinverse",
+     "trajectory.center=[0.9,0]", "trajectory.radius=0.2",
+     "trajectory.orientation=tangent-1.5708", "sim.integrator=rk4"],
+    ["arm=rrr", "arm.joints=RRRR", "arm.lengths=[1,1,0.5,0.5]", "task_space=pose",
+     "characteristic_length=0.7", "controller=nullspace", "trajectory.center=[1.2,0.4]",
+     "trajectory.radius=0.3", "trajectory.orientation=0.3"],
 ]  # fmt: skip
 
 
@@ -210,6 +216,16 @@ def test_sim_engine_auto_compiles_only_jobs_long_enough_to_gain_and_where_a_kern
     no_kernel = Augmented(constraint=((0, 1, 0, 0), (0, 0, 1, 0)))
     assert resolved_engine("auto", four, no_kernel, "euler", 20001, 1024) == "reference"
     assert resolved_engine("auto", rrr_arm(), Augmented(), "euler", 20001, 1024) == "compiled"
+    # Under a pose task by the same rule, where a pose kernel fits.
+    from manip.pose_tracking import ConstantOrientation, PoseTask
+
+    pose = PoseTask(ConstantOrientation(0.3))
+    assert resolved_engine("auto", rrr_arm(), controller, "rk4", 20001, 1024, pose) == "compiled"
+    assert resolved_engine("auto", rrr_arm(), controller, "rk4", 2001, 1, pose) == "reference"
+    assert resolved_engine("reference", rrr_arm(), controller, "rk4", 20001, 1024,
+                           pose) == "reference"  # fmt: skip
+    rrp = Arm("RRP", (1.0, 1.0, 0.5), limits=((-3.0, 3.0), (-3.0, 3.0), (0.0, 0.5)))
+    assert resolved_engine("auto", rrp, controller, "euler", 20001, 1024, pose) == "reference"
 
 
 def test_sim_engine_compiled_without_a_kernel_is_a_config_error(compose):
