@@ -14,8 +14,9 @@ user registers) is never compiled (:func:`supports`).
 - :mod:`manip.compiled.plan` — which kernel fits, the controller as arrays (no numba);
 - :mod:`manip.compiled.layout` — the columns of the loop's statistics and records (no numba);
 - :mod:`manip.compiled.cache` — the cache folder, the lazy import of numba;
-- :mod:`manip.compiled.chain`, :mod:`manip.compiled.linalg3`, :mod:`manip.compiled.laws` —
-  kinematics, 3 x 3 algebra and the command laws of one configuration;
+- :mod:`manip.compiled.chain`, :mod:`manip.compiled.linalg3`, :mod:`manip.compiled.pose`,
+  :mod:`manip.compiled.laws` — kinematics, 3 x 3 algebra, the 3-row pose task
+  (``task_space=pose``) and the command laws of one configuration;
 - :mod:`manip.compiled.engine` — the parallel loop over rollouts and steps;
 - :mod:`manip.compiled.run` — :func:`run` (statistics, chosen series) and :func:`simulate`.
 

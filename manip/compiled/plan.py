@@ -138,7 +138,7 @@ def plan_for(
     ``count`` rollouts (the per-rollout gains)."""
     if integrator not in INTEGRATORS:
         return None
-    if task is not None and (kind_is_position_only(controller) or "P" in arm.joints):
+    if task is not None and (_position_only(controller) or "P" in arm.joints):
         return None
     kind = type(controller)
     n = arm.dof
@@ -200,7 +200,7 @@ def plan_for(
     )
 
 
-def kind_is_position_only(controller: Controller) -> bool:
+def _position_only(controller: Controller) -> bool:
     """A law the kernels run on the position task alone (the augmented Jacobian, or a class
     that does not follow a pose)."""
     return type(controller) is Augmented or not type(controller).handles_pose
