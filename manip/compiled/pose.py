@@ -7,10 +7,11 @@
   directly for a square undamped ``J`` (Siciliano et al. 2009, eqs. 3.59, 3.52, 3.70);
 - ``N = I − Jᵀ (J Jᵀ)⁻¹ J`` (eq. 3.50), the Gram matrix solved by Cramer's rule column by
   column (the reference solves it by LU: the two agree to ``ε κ(J Jᵀ)``);
-- ``σ₁ ≥ σ₂ ≥ σ₃`` by one-sided Jacobi rotations of the rows of ``J`` (Hestenes, *J. SIAM*
-  6(1), 1958; Demmel & Veselić, *SIAM J. Matrix Anal. Appl.* 13(4), 1992): the row norms of
-  ``J Q`` once its rows are orthogonal, accurate to a few ``ε σ₁`` as LAPACK's SVD and the
-  reference's invariants are, so the two agree to about ``10⁻¹⁵ σ₁``; values below
+- ``σ₁ ≥ σ₂ ≥ σ₃`` from the invariants of ``J Jᵀ`` as the reference has them; where the
+  reference calls LAPACK's SVD (a close or small bottom pair) by one-sided Jacobi rotations
+  of the rows of ``J`` (Hestenes, *J. SIAM* 6(1), 1958; Demmel & Veselić, *SIAM J. Matrix
+  Anal. Appl.* 13(4), 1992): the row norms of ``J Q`` once its rows are orthogonal, accurate
+  to a few ``ε σ₁`` as LAPACK's, so the two agree to about ``10⁻¹⁵ σ₁``; values below
   ``8 ε σ₁`` are snapped to 0 as the reference snaps them.
 """
 
@@ -21,6 +22,7 @@ import math
 from numba import njit
 
 from manip.compiled.chain import SINGULAR_FLOOR
+from manip.compiled.linalg3 import CLOSE_PAIR, SMALL_PAIR, TINY
 
 #: A pair of rows counts as orthogonal once ``|rᵢ · rⱼ| ≤ this · ‖rᵢ‖ ‖rⱼ‖``.
 ORTHOGONAL = 1e-15
@@ -105,7 +107,67 @@ def null_space_projector(jac, gram, weights, projector) -> None:
 
 @njit(cache=True)
 def singular_values(jac, rows, sigma) -> None:
-    """``σ₁ ≥ σ₂ ≥ σ₃`` of ``J: (3, n)`` into ``sigma: (3,)``; ``rows: (3, n)`` scratch."""
+    """``σ₁ ≥ σ₂ ≥ σ₃`` of ``J: (3, n)`` into ``sigma: (3,)``, as
+    :func:`manip.metrics.task_singular_values` computes them: the invariants of ``G = J Jᵀ``
+    (Smith's cubic for ``λ₁``, ``det G`` by Cauchy–Binet), and where the bottom pair is close
+    or small the rows' Jacobi rotations (:func:`_jacobi_singular_values`, where the reference
+    calls LAPACK's SVD); ``rows: (3, n)`` scratch."""
+    n = jac.shape[1]
+    g00 = g11 = g22 = g01 = g02 = g12 = 0.0
+    for j in range(n):
+        g00 += jac[0, j] * jac[0, j]
+        g11 += jac[1, j] * jac[1, j]
+        g22 += jac[2, j] * jac[2, j]
+        g01 += jac[0, j] * jac[1, j]
+        g02 += jac[0, j] * jac[2, j]
+        g12 += jac[1, j] * jac[2, j]
+    mean = (g00 + g11 + g22) / 3.0
+    b00, b11, b22 = g00 - mean, g11 - mean, g22 - mean
+    spread_sq = (
+        b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (g01 * g01 + g02 * g02 + g12 * g12)
+    ) / 6.0
+    det_centred = (
+        b00 * (b11 * b22 - g12 * g12)
+        - g01 * (g01 * b22 - g12 * g02)
+        + g02 * (g01 * g12 - b11 * g02)
+    )
+    spread = math.sqrt(spread_sq)
+    ratio = det_centred / max(2.0 * spread_sq * spread, TINY)
+    ratio = min(max(ratio, -1.0), 1.0)
+    lambda_1 = max(mean + 2.0 * spread * math.cos(math.acos(ratio) / 3.0), TINY)
+    determinant = 0.0
+    for a in range(n):  # the 3-column minors, in the order of itertools.combinations
+        for b in range(a + 1, n):
+            for c in range(b + 1, n):
+                minor = (
+                    jac[0, a] * (jac[1, b] * jac[2, c] - jac[1, c] * jac[2, b])
+                    + jac[0, b] * (jac[1, c] * jac[2, a] - jac[1, a] * jac[2, c])
+                    + jac[0, c] * (jac[1, a] * jac[2, b] - jac[1, b] * jac[2, a])
+                )
+                determinant += minor * minor
+    half_sum = 0.5 * (3.0 * mean - lambda_1)
+    product = determinant / lambda_1
+    discriminant = half_sum * half_sum - product
+    lambda_2 = max(half_sum + math.sqrt(max(discriminant, 0.0)), 0.0)
+    lambda_3 = product / lambda_2 if lambda_2 > 0.0 else 0.0
+    close_bound = CLOSE_PAIR * half_sum
+    if discriminant < close_bound * close_bound or lambda_2 < SMALL_PAIR * 3.0 * mean:
+        _jacobi_singular_values(jac, rows, sigma)
+    elif lambda_1 <= TINY:
+        sigma[0] = sigma[1] = sigma[2] = 0.0
+    else:
+        sigma[0] = math.sqrt(lambda_1)
+        sigma[1] = math.sqrt(lambda_2)
+        sigma[2] = math.sqrt(min(lambda_3, lambda_2))
+    floor = SINGULAR_FLOOR * sigma[0]
+    for i in range(3):
+        if sigma[i] <= floor:
+            sigma[i] = 0.0
+
+
+@njit(cache=True)
+def _jacobi_singular_values(jac, rows, sigma) -> None:
+    """``σ₁ ≥ σ₂ ≥ σ₃`` of ``J: (3, n)`` by one-sided Jacobi rotations of its rows."""
     n = jac.shape[1]
     for i in range(3):
         for j in range(n):
@@ -143,10 +205,6 @@ def singular_values(jac, rows, sigma) -> None:
     for a, b in ((0, 1), (1, 2), (0, 1)):
         if sigma[a] < sigma[b]:
             sigma[a], sigma[b] = sigma[b], sigma[a]
-    floor = SINGULAR_FLOOR * sigma[0]
-    for i in range(3):
-        if sigma[i] <= floor:
-            sigma[i] = 0.0
 
 
 @njit(cache=True, inline="always")
