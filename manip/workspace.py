@@ -17,6 +17,7 @@ that is well conditioned.
 from __future__ import annotations
 
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Literal
@@ -134,6 +135,7 @@ def task_space_grid(
     *,
     with_isotropy: bool = False,
     tally: IsotropyTally | None = None,
+    threads: int = 1,
 ) -> TaskGrid:
     """The metric at every reachable point of a ``resolution²`` task-plane grid (2-DOF arms).
 
@@ -150,7 +152,14 @@ def task_space_grid(
     index is a function of the same two invariants of ``J Jᵀ`` as every metric
     (:func:`manip.metrics.metric_of_invariants`), so it costs one more closed form per point,
     and nothing when the metric is the isotropy index itself.
+
+    ``threads`` blocks are computed at once, one on the calling thread and the others on
+    helper threads (NumPy releases the GIL inside each pass over a block); the callbacks and
+    the tally still see the blocks one by one, bottom to top, on the calling thread, so the
+    grid, the tally's sums and the order of the calls are the same for any ``threads``.
     """
+    if threads < 1:
+        raise ManipError(f"task_space_grid: threads {threads} must be >= 1")
     metric_function(metric)  # an unknown name fails here, before any work
     x_axis, y_axis = square_axes(arm, resolution)
     nx, ny = x_axis.size, y_axis.size
@@ -163,21 +172,23 @@ def task_space_grid(
     separate_isotropy = isotropy is not None and isotropy is not values
     grid = TaskGrid(x_axis, y_axis, reachable, q, values, metric, isotropy)
     rows_per_block = max(1, BLOCK_POINTS // nx)
-    # Without a map, a block's isotropy goes to scratch rows reused block after block.
+    blocks = [slice(row, min(row + rows_per_block, ny)) for row in range(0, ny, rows_per_block)]
+    threads = min(threads, len(blocks))
+    # Without a map, a block's isotropy goes to scratch rows reused block after block (one
+    # set of rows per thread).
     scratch = None
     if tally is not None and metric != "isotropy" and not separate_isotropy:
-        scratch = np.empty((rows_per_block, nx))
+        scratch = np.empty((threads, rows_per_block, nx))
     a1, a2 = arm.lengths if arm.dof == 2 else (0.0, 0.0)
     solve_block = _rr_block if arm.joints == "RR" and a1 * a2 > 0.0 else _ik_jacobian_block
-    # Blocks of whole rows, not single points: each block is one vectorised pass whose
-    # temporaries stay in the CPU cache, and its x and y come from the axes by broadcasting.
-    for start in range(0, ny, rows_per_block):
-        rows = slice(start, min(start + rows_per_block, ny))
+
+    def solve(rows: slice, slot: int) -> tuple[int, float, int] | None:
+        """The block ``rows`` (``slot``: its thread's scratch), and its isotropy's sums."""
         isotropy_rows = None
         if separate_isotropy:
             isotropy_rows = isotropy[rows]  # type: ignore[index]
         elif scratch is not None:
-            isotropy_rows = scratch[: rows.stop - rows.start]
+            isotropy_rows = scratch[slot, : rows.stop - rows.start]
         solve_block(
             arm, metric, elbow, x_axis, y_axis[rows], q[rows], reachable[rows], values[rows],
             isotropy_rows,
@@ -185,12 +196,33 @@ def task_space_grid(
         _mark_unreachable(
             reachable[rows], q[rows], values[rows], isotropy_rows if separate_isotropy else None
         )
-        if tally is not None:  # the unreachable nodes are masked out, not read
-            tally.add(values[rows] if metric == "isotropy" else isotropy_rows, reachable[rows])
+        if tally is None:  # the unreachable nodes are masked out, not read
+            return None
+        return tally.block_sums(
+            values[rows] if metric == "isotropy" else isotropy_rows, reachable[rows]
+        )
+
+    def finish(rows: slice, sums: tuple[int, float, int] | None) -> None:
+        if tally is not None:
+            tally.add_sums(*sums)  # type: ignore[misc]
         if rows_done is not None:
             rows_done(grid, rows)
         if progress is not None:
             progress(rows.stop * nx, ny * nx)
+
+    # Blocks of whole rows, not single points: each block is one vectorised pass whose
+    # temporaries stay in the CPU cache, and its x and y come from the axes by broadcasting.
+    if threads == 1:
+        for rows in blocks:
+            finish(rows, solve(rows, 0))
+        return grid
+    with ThreadPoolExecutor(threads - 1, thread_name_prefix="manip-grid") as helpers:
+        for first in range(0, len(blocks), threads):
+            group = blocks[first : first + threads]
+            pending = [helpers.submit(solve, rows, slot) for slot, rows in enumerate(group) if slot]
+            done = [solve(group[0], 0), *(future.result() for future in pending)]
+            for rows, sums in zip(group, done, strict=True):
+                finish(rows, sums)
     return grid
 
 
@@ -543,16 +575,26 @@ class IsotropyTally:
     def add(self, isotropy: np.ndarray, reachable: np.ndarray) -> None:
         """The nodes ``isotropy`` where ``reachable`` (the same shape); what the others hold
         (NaN, or anything) does not count."""
+        self.add_sums(*self.block_sums(isotropy, reachable))
+
+    def block_sums(self, isotropy: np.ndarray, reachable: np.ndarray) -> tuple[int, float, int]:
+        """What :meth:`add` would add for these nodes, ``(count, total, dexterous)``, without
+        adding it (a helper thread computes a block's sums; the sums are added in order)."""
         count = int(np.count_nonzero(reachable))
         # Zero where unreachable, then plain sums: a masked sum (np.sum(where=)) is much
         # slower on a block (benchmarks/README.md, target 7).
         masked = np.where(reachable, isotropy, 0.0)
-        self.count += count
-        self.total += float(masked.sum())
         if self.dexterous_threshold > 0.0:  # the zeros never reach it
-            self.dexterous += int(np.count_nonzero(masked >= self.dexterous_threshold))
+            dexterous = int(np.count_nonzero(masked >= self.dexterous_threshold))
         else:
-            self.dexterous += count
+            dexterous = count
+        return count, float(masked.sum()), dexterous
+
+    def add_sums(self, count: int, total: float, dexterous: int) -> None:
+        """Add one block's :meth:`block_sums`."""
+        self.count += count
+        self.total += total
+        self.dexterous += dexterous
 
     def indices(self, cell_area: float) -> GlobalIndices:
         """The indices of what was added, each node standing for ``cell_area``."""

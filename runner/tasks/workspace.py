@@ -30,6 +30,7 @@ as the heat map shows it) of the worst conditioned one.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -237,8 +238,9 @@ def task_grid(
         return _whole_grid_done(grid, tally, rows_done)
     if arm.dof == 2:
         return task_space_grid(
-            arm, spec.metric, resolution, spec.grid.elbow, progress, rows_done, tally=tally
-        )
+            arm, spec.metric, resolution, spec.grid.elbow, progress, rows_done, tally=tally,
+            threads=grid_threads(),
+        )  # fmt: skip
     if arm.joints == "R" * arm.dof:
         grid = self_motion_task_grid(
             arm, spec.metric, resolution, spec.grid.self_motion, progress=progress,
@@ -246,6 +248,17 @@ def task_grid(
         )  # fmt: skip
         return _whole_grid_done(grid, tally, rows_done)
     return None
+
+
+def grid_threads() -> int:
+    """Threads computing a closed-form task grid's blocks: two where the process may use two
+    cores. Not more: the job's table writer and rerun's encoder need a core too, and the
+    grid's blocks are what keeps the job's own thread busy while they work."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cores = os.cpu_count() or 1
+    return min(2, cores)
 
 
 def _whole_grid_done(

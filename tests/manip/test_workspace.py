@@ -701,3 +701,51 @@ def test_extremum_indices_are_the_first_of_the_reachable_values() -> None:
     for nothing in (np.full(3, np.nan), np.empty(0)):
         with pytest.raises(ManipError, match="no reachable point"):
             _extremum_indices(nothing)
+
+
+@pytest.mark.parametrize("arm_of", [rr_arm, rp_arm])
+@pytest.mark.parametrize(
+    ("metric", "with_isotropy"), [("isotropy", False), ("yoshikawa", True), ("condition", False)]
+)
+@pytest.mark.parametrize("threads", [2, 3])
+def test_blocks_on_threads_give_the_same_grid_tally_and_calls_in_order(
+    arm_of, metric, with_isotropy, threads, monkeypatch
+):
+    """The blocks of several threads: the same bits, the same tally, and the callbacks of every
+    block in order on the calling thread (8 blocks: three threads leave the last group short)."""
+    import threading
+
+    import manip.workspace as workspace
+    from manip.workspace import IsotropyTally
+
+    monkeypatch.setattr(workspace, "BLOCK_POINTS", 8 * 61)  # 8 rows a block
+
+    def run(count: int):
+        tally, calls = IsotropyTally(0.6), []
+
+        def rows_done(grid, rows: slice) -> None:
+            calls.append((rows.start, rows.stop, threading.current_thread().name))
+            # The rows are final when reported: what a caller reads of them now is what stays.
+            calls.append(grid.values[rows].copy())
+
+        grid = task_space_grid(
+            arm_of(), metric, 61, rows_done=rows_done, with_isotropy=with_isotropy,
+            tally=tally, threads=count,
+        )  # fmt: skip
+        return grid, tally, calls
+
+    alone, alone_tally, alone_calls = run(1)
+    grid, tally, calls = run(threads)
+    for name in ("q", "values", "reachable"):
+        np.testing.assert_array_equal(getattr(grid, name), getattr(alone, name))
+    if with_isotropy:
+        np.testing.assert_array_equal(grid.isotropy, alone.isotropy)
+    assert tally == alone_tally and tally.count > 0
+    spans = calls[::2]
+    assert spans == alone_calls[::2]
+    assert [start for start, _, _ in spans] == list(range(0, 61, 8))
+    assert {name for _, _, name in spans} == {threading.current_thread().name}
+    for got, expected in zip(calls[1::2], alone_calls[1::2], strict=True):
+        np.testing.assert_array_equal(got, expected)
+    with pytest.raises(ManipError, match="threads 0 must be >= 1"):
+        task_space_grid(arm_of(), metric, 5, threads=0)
