@@ -16,6 +16,8 @@ that is well conditioned.
 
 from __future__ import annotations
 
+import itertools
+import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -216,13 +218,31 @@ def task_space_grid(
         for rows in blocks:
             finish(rows, solve(rows, 0))
         return grid
+    # Each thread takes the next block not yet taken (a thread slowed by the job's other
+    # threads takes fewer); the calling thread finishes the blocks done, in order, between
+    # its own.
+    taken = itertools.count()
+    sums: list[tuple[int, float, int] | None] = [None] * len(blocks)
+    solved = [threading.Event() for _ in blocks]
+
+    def take_blocks(slot: int) -> None:
+        while (index := next(taken)) < len(blocks):
+            sums[index] = solve(blocks[index], slot)
+            solved[index].set()
+
+    finished = 0
     with ThreadPoolExecutor(threads - 1, thread_name_prefix="manip-grid") as helpers:
-        for first in range(0, len(blocks), threads):
-            group = blocks[first : first + threads]
-            pending = [helpers.submit(solve, rows, slot) for slot, rows in enumerate(group) if slot]
-            done = [solve(group[0], 0), *(future.result() for future in pending)]
-            for rows, sums in zip(group, done, strict=True):
-                finish(rows, sums)
+        pending = [helpers.submit(take_blocks, slot) for slot in range(1, threads)]
+        while (index := next(taken)) < len(blocks):
+            sums[index] = solve(blocks[index], 0)
+            solved[index].set()
+            while finished < len(blocks) and solved[finished].is_set():
+                finish(blocks[finished], sums[finished])
+                finished += 1
+        for future in pending:
+            future.result()  # a helper's failure is raised here
+    for index in range(finished, len(blocks)):
+        finish(blocks[index], sums[index])
     return grid
 
 

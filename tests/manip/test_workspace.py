@@ -749,3 +749,27 @@ def test_blocks_on_threads_give_the_same_grid_tally_and_calls_in_order(
         np.testing.assert_array_equal(got, expected)
     with pytest.raises(ManipError, match="threads 0 must be >= 1"):
         task_space_grid(arm_of(), metric, 5, threads=0)
+
+
+def test_a_block_failing_on_a_helper_thread_fails_the_grid(monkeypatch):
+    """The helper's error is the grid's, raised on the calling thread."""
+    import threading
+
+    import manip.workspace as workspace
+
+    monkeypatch.setattr(workspace, "BLOCK_POINTS", 8 * 61)
+    solve_block = workspace._rr_block
+    helper_failed = threading.Event()
+
+    def failing_on_a_helper(*args):
+        if threading.current_thread() is not threading.main_thread():
+            helper_failed.set()
+            raise ManipError("a helper's block failed")
+        # The calling thread's first block waits for the helper's failure, so the helper
+        # takes a block whatever the scheduling (the others are left to it).
+        helper_failed.wait()
+        solve_block(*args)
+
+    monkeypatch.setattr(workspace, "_rr_block", failing_on_a_helper)
+    with pytest.raises(ManipError, match="a helper's block failed"):
+        task_space_grid(rr_arm(), "isotropy", 61, threads=2)
