@@ -94,6 +94,9 @@ def run_job(spec: Spec, context: JobContext) -> pd.DataFrame:
         )
         try:
             summary = kind.run(spec, files)
+            # The table is complete: its writer thread closes it and waits for the disk
+            # while this thread builds the summary and rerun encodes the recording.
+            table.close_soon()
             # Built while rerun's thread encodes the recording and the writer thread writes
             # the long table; its wall time is set once both are closed.
             summary = _job_summary(spec, context, summary)

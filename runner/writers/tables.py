@@ -8,6 +8,7 @@ from concurrent.futures import Executor, Future, wait
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from runner import disk
 from runner.disk import atomic_output, write_bytes_atomically
 
 if TYPE_CHECKING:  # pandas costs seconds to import; a bad-input run must not wait for it
@@ -132,9 +133,33 @@ class TableAppender:
         self._pending: list[Future] = []
         self._writer = None
         self._failed = False
+        self._appended = 0
+        self._closing = False
 
     def append(self, columns: Callable[[], Mapping[str, np.ndarray]]) -> None:
+        if self._closing:
+            raise RuntimeError(f"{self._path.name}: appended to after close_soon()")
+        self._appended += 1
         self._pending.append(self._executor.submit(self._write, columns))
+
+    def close_soon(self) -> None:
+        """Queue the file's closing and its ``fsync`` behind the writes: the writer thread
+        finishes the file and waits for the disk while the caller goes on (a job: encoding
+        its recording). :meth:`close` still waits for it and re-raises; nothing may be
+        appended afterwards."""
+        self._closing = True
+        self._pending.append(self._executor.submit(self._close_and_sync))
+
+    def _close_and_sync(self) -> None:
+        if self._failed or self._writer is None:
+            return  # a failed file is discarded; close() reports an empty one
+        try:
+            self._writer.close()
+            self._writer = None
+            disk.fsync_file(self._path)  # looked up when called (the fault tests patch it)
+        except BaseException:
+            self._failed = True
+            raise
 
     def _write(self, columns: Callable[[], Mapping[str, np.ndarray]]) -> None:
         if self._failed:
@@ -157,7 +182,7 @@ class TableAppender:
             self._writer = None
         for future in self._pending:
             future.result()  # the first failure, if any
-        if not self._pending:
+        if not self._appended:
             # A zero-byte file under the table's name would look complete to a reader.
             raise RuntimeError(f"{self._path.name}: no rows were appended to the table")
 

@@ -73,3 +73,37 @@ def test_write_parquet_reads_back_what_pandas_wrote(tmp_path):
     pd.testing.assert_frame_equal(
         pd.read_parquet(tmp_path / "ours.parquet"), pd.read_parquet(tmp_path / "pandas.parquet")
     )
+
+
+def test_close_soon_closes_and_syncs_the_file_on_the_writer_thread(tmp_path, monkeypatch):
+    """After close_soon the writer thread has closed the file and synced it (before close
+    returns); appending then is an error; a table without rows is still one at close."""
+    import threading
+
+    from runner import disk
+
+    synced = []
+    real_sync = disk.fsync_file
+
+    def recorded_sync(path):
+        synced.append((path, threading.current_thread().name))
+        real_sync(path)
+
+    monkeypatch.setattr(disk, "fsync_file", recorded_sync)
+    path = tmp_path / "table.parquet"
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="writer") as writer:
+        with atomic_output(path) as temporary:
+            table = TableAppender(temporary, writer)
+            for band in bands(2):
+                table.append(lambda band=band: band)
+            table.close_soon()
+            with pytest.raises(RuntimeError, match="appended to after close_soon"):
+                table.append(lambda: bands(1)[0])
+            table.close()
+            assert [(p, name[:6]) for p, name in synced] == [(temporary, "writer")]
+        np.testing.assert_array_equal(pd.read_parquet(path)["x"], np.arange(10, dtype=float))
+        with pytest.raises(RuntimeError, match="no rows"):
+            with atomic_output(tmp_path / "empty.parquet") as temporary:
+                empty = TableAppender(temporary, writer)
+                empty.close_soon()
+                empty.close()
