@@ -216,6 +216,22 @@ def log_y_up(rec: rr.RecordingStream, world: str) -> None:
         done.add(world)
 
 
+def image_buffer(pixels: np.ndarray) -> rr.components.ImageBufferBatch:
+    """The bytes of the C-contiguous ``pixels`` as an image's buffer, without copying them.
+
+    ``rr.Image`` and ``rr.DepthImage`` copy their array twice (``tobytes`` and again into
+    arrow): for a 2000² heat map that is 64 MB of fresh memory, page faults included, on the
+    job's own thread. The buffer is the same arrow array either way
+    (``tests/runner/test_recording.py``).
+    """
+    import pyarrow as pa
+
+    flat = pa.array(np.ascontiguousarray(pixels).reshape(-1).view(np.uint8))  # zero-copy
+    offsets = pa.array([0, len(flat)], type=pa.int32())
+    item = pa.list_(pa.field("item", pa.uint8(), nullable=False))
+    return rr.components.ImageBufferBatch(pa.ListArray.from_arrays(offsets, flat, type=item))
+
+
 def log_heatmap(
     rec: rr.RecordingStream,
     values: np.ndarray,
@@ -251,9 +267,11 @@ def log_heatmap(
     :data:`NO_DATA_COLOR` there, transparent elsewhere. :func:`heatmap_view` paints the
     view's background in that colour and makes the mask non-interactive, so no data is blank.
     """
+    original = values
     values = np.asarray(values, dtype=np.float32)  # (ny, nx)
     if values.ndim != 2:
         raise ValueError(f"values must be (ny, nx), got shape {values.shape}")
+    values = np.ascontiguousarray(values)
     ny, nx = values.shape
     x0, x1 = (float(v) for v in x_range)
     y0, y1 = (float(v) for v in y_range)
@@ -272,17 +290,24 @@ def log_heatmap(
     if not hi > lo:
         lo, hi = lo - 0.5, hi + 0.5
 
+    # Non-finite cells at the low end: the viewer draws NaN at the top of the map, and where
+    # the mask's cell edges and the image's fall a sub-pixel apart that bright colour showed
+    # as 1-px seams along the reach boundary and the image's rim. In place where ``values``
+    # is this function's own float32 copy.
+    depth = values
+    if not finite.all():
+        if depth is original:
+            depth = depth.copy()
+        np.copyto(depth, np.float32(lo), where=~finite)
     world = f"{root}/world"
     log_y_up(rec, world)
     rec.log(
         f"{world}/heatmap",
         # Image space: pixel (row i, col j) covers [j, j + 1] x [i, i + 1].
         rr.Transform3D(translation=[x0 - 0.5 * dx, y0 - 0.5 * dy, 0.0], scale=[dx, dy, 1.0]),
-        rr.DepthImage(
-            # Non-finite cells at the low end: the viewer draws NaN at the top of the map, and
-            # where the mask's cell edges and the image's fall a sub-pixel apart that bright
-            # colour showed as 1-px seams along the reach boundary and the image's rim.
-            values if finite.all() else np.where(finite, values, np.float32(lo)),
+        rr.DepthImage.from_fields(
+            buffer=image_buffer(depth),
+            format=rr.components.ImageFormat(width=nx, height=ny, channel_datatype="F32"),
             meter=1.0,
             colormap=colormap,
             depth_range=(lo, hi),
@@ -305,9 +330,11 @@ def log_heatmap(
         mask = np.where(finite, np.uint32(0), no_data).view(np.uint8).reshape(ny, nx, 4)
         rec.log(
             f"{world}/heatmap/no_data",
-            rr.Image(
-                mask,
-                color_model="RGBA",
+            rr.Image.from_fields(
+                buffer=image_buffer(mask),
+                format=rr.components.ImageFormat(
+                    width=nx, height=ny, color_model="RGBA", channel_datatype="U8"
+                ),
                 # The viewer's fallback opacity for an image stacked on another is 0.5, and at
                 # exactly 1.0 it draws the image opaque, ignoring per-pixel alpha.
                 opacity=NO_DATA_OPACITY,

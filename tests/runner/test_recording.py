@@ -607,3 +607,36 @@ def test_time_indexes_kept_are_those_of_the_same_instants() -> None:
     other = rerun_common.time_indexes(t, with_step=True, steps=np.arange(5) * 10)
     assert other[1].as_arrow_array().to_pylist() == [0, 10, 20, 30, 40]
     assert len(rerun_common.time_indexes(t + 1.0, with_step=False)) == 1
+
+
+@pytest.mark.parametrize(
+    ("pixels", "archetype"),
+    [
+        (np.arange(35, dtype=np.float32).reshape(5, 7), lambda p: rr.DepthImage(p, meter=1.0)),
+        (
+            np.arange(140, dtype=np.uint8).reshape(5, 7, 4),
+            lambda p: rr.Image(p, color_model="RGBA"),
+        ),
+        (  # not contiguous: the bytes in C order, as rerun's tobytes gives them
+            np.arange(70, dtype=np.float32).reshape(5, 14)[:, ::2],
+            lambda p: rr.DepthImage(p, meter=1.0),
+        ),
+    ],
+)
+def test_the_image_buffer_without_copies_is_rerun_s_own(pixels, archetype) -> None:
+    expected = archetype(pixels).buffer.as_arrow_array()
+    got = rerun_common.image_buffer(pixels).as_arrow_array()
+    assert got.type == expected.type and got.equals(expected)
+
+
+def test_a_float32_heat_map_passed_in_is_left_as_it_was(tmp_path: pathlib.Path) -> None:
+    values = np.array([[1.0, np.nan], [3.0, 4.0]], dtype=np.float32)
+    before = values.copy()
+    rec = rerun_common.open_recording("manip-test", "in-place", {})
+    rerun_common.log_heatmap(rec, values, (0.0, 1.0), (0.0, 1.0), "index", root="workspace")
+    _save(rec, tmp_path / "in_place.rrd", workspace_view.workspace_blueprint("index"))
+    np.testing.assert_array_equal(values, before)
+    [[buffer]] = _column(_chunks(tmp_path / "in_place.rrd")["/workspace/world/heatmap"],
+                         "DepthImage:buffer")  # fmt: skip
+    pixels = np.frombuffer(bytes(buffer), dtype=np.float32).reshape(2, 2)
+    np.testing.assert_array_equal(pixels, [[1.0, 1.0], [3.0, 4.0]])
