@@ -89,15 +89,18 @@ def measure_child(resolution: int) -> dict:
 
 #: The phases every job of an RR arm on its task grid goes through (checked after the run).
 BUILD, CONFIG_COLUMNS = "build (config checks)", "config_columns"
+FIELD = "the library field (its blocks; both threads' time summed)"
+CLOSED = f"grid.parquet closed and synced {WRITER_THREAD}"
 EXPECTED = [
     BUILD,
     CONFIG_COLUMNS,
-    "the library field (its blocks)",
+    FIELD,
     "task_grid_extrema",
     "ellipse configurations",
     "manipulability_ellipses",
     "write_parquet summary.parquet",
     f"grid.parquet, a band of rows {WRITER_THREAD}",
+    CLOSED,
     "waiting for the writer thread",
     "recording: open_recording",
     "recording: log_heatmap",
@@ -125,15 +128,16 @@ def phases_of_job(cfg, out: Path) -> tuple[dict[str, float], float]:
     patches = [
         (build, "build", BUILD),
         (build, "_columns", CONFIG_COLUMNS),  # called by build (the kinds, for their specs)
-        (workspace, "_rr_block", "the library field (its blocks)"),
-        (workspace, "_ik_jacobian_block", "the library field (its blocks)"),
-        (workspace, "_mark_unreachable", "the library field (its blocks)"),
+        (workspace, "_rr_block", FIELD),
+        (workspace, "_ik_jacobian_block", FIELD),
+        (workspace, "_mark_unreachable", FIELD),
         (workspace_task, "task_grid_extrema", "task_grid_extrema"),
         (workspace_task, "metric_extrema", "metric_extrema"),  # joint-space grids only
         (workspace_task, "ellipse_configurations", "ellipse configurations"),
         (workspace_task, "manipulability_ellipses", "manipulability_ellipses"),
         (job, "write_parquet", lambda frame, path: f"write_parquet {Path(path).name}"),
         (tables.TableAppender, "_write", f"grid.parquet, a band of rows {WRITER_THREAD}"),
+        (tables.TableAppender, "_close_and_sync", CLOSED),
         (tables.TableAppender, "close", "waiting for the writer thread"),
         (rerun_common, "open_recording", "recording: open_recording"),
         (rerun_common, "log_heatmap", "recording: log_heatmap"),
@@ -217,6 +221,11 @@ def cli_marginal(high: int, low: int, repeats: int) -> None:
     loop = best["loop"] / len(sample)
     # CPU seconds are less disturbed by a loaded machine than wall time (but sum the threads).
     cpu_marginal = (cpu["cli high"] - cpu["cli low"]) / (count - low * low)
+    from runner.tasks.workspace import grid_threads
+
+    print(
+        f"the job's grid on {grid_threads()} threads, beside its table writer and rerun's encoder"
+    )
     print(
         f"CPU (user + system, all threads): job {high} x {high} {seconds(cpu['cli high'])}, "
         f"{low} x {low} {seconds(cpu['cli low'])}: marginal {cpu_marginal * 1e9:.0f} ns a point; "
