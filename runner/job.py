@@ -76,9 +76,9 @@ def run_job(spec: Spec, context: JobContext) -> pd.DataFrame:
     kind = TASKS[spec.task]
     table_name = kind.long_table
     rec = rerun_common.open_recording(APPLICATION_ID, context.name, config_columns)
-    # Both files are written while the job goes on computing and logging: the long table on
-    # a thread (pyarrow releases the GIL), the recording by rerun's own thread once the job
-    # knows its blueprint. On a second core neither costs much wall time.
+    # The long table is written on a thread while the job goes on computing and logging
+    # (pyarrow releases the GIL); the recording is encoded when it is closed, on this thread,
+    # while the writer thread finishes and syncs the table.
     with (
         ThreadPoolExecutor(max_workers=1, thread_name_prefix="manip-table") as writer,
         atomic_output(output_dir / RECORDING) as recording_path,
@@ -95,10 +95,10 @@ def run_job(spec: Spec, context: JobContext) -> pd.DataFrame:
         try:
             summary = kind.run(spec, files)
             # The table is complete: its writer thread closes it and waits for the disk
-            # while this thread builds the summary and rerun encodes the recording.
+            # while this thread builds the summary and encodes the recording.
             table.close_soon()
-            # Built while rerun's thread encodes the recording and the writer thread writes
-            # the long table; its wall time is set once both are closed.
+            # Built while the writer thread finishes the long table; its wall time is set
+            # once both files are closed.
             summary = _job_summary(spec, context, summary)
         except BaseException:
             # The job's own error is the one to report; the files are discarded either way.

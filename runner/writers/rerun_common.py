@@ -151,8 +151,9 @@ def stream_recording(
 ) -> None:
     """From now on, keep what is logged to ``rec`` for ``path`` (with ``blueprint`` as default).
 
-    What was logged before goes first. Rerun encodes on its own thread, so the caller's
-    computing and logging overlap the encoding; :func:`close_recording` writes the file. Not
+    What was logged before goes first. Rerun encodes what it keeps when the stream is read,
+    on the reading thread (:func:`close_recording`: for a 2000² heat map most of its time),
+    and :func:`close_recording` writes the file. Not
     rerun's file sink (``rec.save``): on a full disk it logs the error and its flush then
     blocks forever (rerun 0.41); here the write is this process's, and fails with ENOSPC.
     """
