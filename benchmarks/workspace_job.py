@@ -21,7 +21,7 @@ evenly spread sample of the same grid's points, timed beside them: the loop's co
 over the job's marginal (goal: at least 100x).
 
 Usage: ``uv run python benchmarks/workspace_job.py [--quick] [--high N] [--low N]
-[--cli-high N] [--cli-low N]``.
+[--cli-high N] [--cli-low N] [--baseline-tree DIR]``.
 """
 
 from __future__ import annotations
@@ -161,21 +161,24 @@ def phases_of_job(cfg, out: Path) -> tuple[dict[str, float], float]:
     return dict(totals), total
 
 
-def cli_job(resolution: int, out: Path) -> float:
-    """One workspace job of ``resolution``² points from the command line, into ``out``;
-    returns the CPU seconds (user + system, every thread) the child used."""
+def cli_job(resolution: int, out: Path, tree: Path = ROOT) -> float:
+    """One workspace job of ``resolution``² points from the command line, into ``out``, of
+    the code in ``tree`` (``python -m`` imports ``runner`` and ``manip`` from its working
+    directory first); returns the CPU seconds (user + system, every thread) the child used."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     subprocess.run(
         [sys.executable, "-m", "runner", *OVERRIDES, f"grid.resolution={resolution}",
          f"hydra.run.dir={out}"],
-        cwd=ROOT, check=True, capture_output=True,
+        cwd=tree, check=True, capture_output=True,
     )  # fmt: skip
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
-def cli_marginal(high: int, low: int, repeats: int) -> None:
-    """Target 3b: the command line's marginal cost per grid point against the lean loop."""
+def cli_marginal(high: int, low: int, repeats: int, baseline: Path | None = None) -> None:
+    """Target 3b: the command line's marginal cost per grid point against the lean loop;
+    with ``baseline`` (a tree of older code, e.g. ``git archive main | tar -x -C DIR``) its
+    jobs too, interleaved with this tree's, and its ratios first."""
     import numpy as np
     from grid_field import lean_isotropy
 
@@ -199,49 +202,66 @@ def cli_marginal(high: int, low: int, repeats: int) -> None:
         def clean() -> None:
             shutil.rmtree(out, ignore_errors=True)
 
-        cpu: dict[str, float] = {"cli high": float("inf"), "cli low": float("inf")}
+        trees = {"": ROOT} if baseline is None else {"baseline ": baseline, "": ROOT}
+        cpu: dict[str, float] = {
+            f"{tree}cli {size}": float("inf") for tree in trees for size in ("high", "low")
+        }
 
-        def cli(name: str, resolution: int) -> None:
-            cpu[name] = min(cpu[name], cli_job(resolution, out))
+        def cli(name: str, resolution: int, tree: Path) -> None:
+            cpu[name] = min(cpu[name], cli_job(resolution, out, tree))
 
         def loop_cpu() -> None:
             started = time.process_time()
             lean_isotropy(arm.lengths, sample)
             cpu["loop"] = min(cpu.get("loop", float("inf")), time.process_time() - started)
 
-        sides = {
-            "cli high": lambda: cli("cli high", high),
-            "cli low": lambda: cli("cli low", low),
-            "loop": loop_cpu,
-        }
+        sides = {}
+        for tree_name, tree in trees.items():
+            for size, resolution in (("high", high), ("low", low)):
+                name = f"{tree_name}cli {size}"
+                sides[name] = lambda name=name, resolution=resolution, tree=tree: cli(
+                    name, resolution, tree
+                )
+        sides["loop"] = loop_cpu
         best = interleaved_min(sides, repeats, between=clean)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
-    marginal = (best["cli high"] - best["cli low"]) / (count - low * low)
     loop = best["loop"] / len(sample)
-    # CPU seconds are less disturbed by a loaded machine than wall time (but sum the threads).
-    cpu_marginal = (cpu["cli high"] - cpu["cli low"]) / (count - low * low)
     from runner.tasks.workspace import grid_threads
 
     print(
         f"the job's grid on {grid_threads()} threads, beside its table writer and rerun's encoder"
     )
-    print(
-        f"CPU (user + system, all threads): job {high} x {high} {seconds(cpu['cli high'])}, "
-        f"{low} x {low} {seconds(cpu['cli low'])}: marginal {cpu_marginal * 1e9:.0f} ns a point; "
-        f"the loop {cpu['loop'] / len(sample) * 1e6:.2f} µs a point: "
-        f"{cpu['loop'] / len(sample) / cpu_marginal:.0f}x"
-    )
-    print(
-        f"from the command line: job {high} x {high} {seconds(best['cli high'])}, job {low} x "
-        f"{low} {seconds(best['cli low'])}: marginal {marginal * 1e9:.0f} ns a point; the lean "
-        f"per-point loop {loop * 1e6:.2f} µs a point ({len(sample)} points; min of {repeats} "
-        "interleaved repeats)"
-    )
-    ratio_line(
-        "3b", "lean per-point loop / workspace job's marginal per point (command line)",
-        loop / marginal, ">= 100",
-    )  # fmt: skip
+    for tree_name, tree in trees.items():
+        marginal = (best[f"{tree_name}cli high"] - best[f"{tree_name}cli low"]) / (
+            count - low * low
+        )
+        # CPU seconds are less disturbed by a loaded machine than wall time (but sum the
+        # threads).
+        cpu_high, cpu_low = cpu[f"{tree_name}cli high"], cpu[f"{tree_name}cli low"]
+        cpu_marginal = (cpu_high - cpu_low) / (count - low * low)
+        which = f"{tree_name}({tree})" if tree_name else "this tree"
+        print(
+            f"{which}: CPU (user + system, all threads): job {high} x {high} "
+            f"{seconds(cpu_high)}, {low} x {low} {seconds(cpu_low)}: marginal "
+            f"{cpu_marginal * 1e9:.0f} ns a point; the loop "
+            f"{cpu['loop'] / len(sample) * 1e6:.2f} µs a point: "
+            f"{cpu['loop'] / len(sample) / cpu_marginal:.0f}x"
+        )
+        print(
+            f"{which}: from the command line: job {high} x {high} "
+            f"{seconds(best[f'{tree_name}cli high'])}, job {low} x {low} "
+            f"{seconds(best[f'{tree_name}cli low'])}: marginal {marginal * 1e9:.0f} ns a point; "
+            f"the lean per-point loop {loop * 1e6:.2f} µs a point ({len(sample)} points; min of "
+            f"{repeats} interleaved repeats)"
+        )
+        if tree_name:
+            print(f"baseline 3b: {loop / marginal:.3g}x (this tree's below)")
+            continue
+        ratio_line(
+            "3b", "lean per-point loop / workspace job's marginal per point (command line)",
+            loop / marginal, ">= 100",
+        )  # fmt: skip
 
 
 def main() -> None:
@@ -250,6 +270,11 @@ def main() -> None:
     args_parser.add_argument("--low", type=int, default=None, help="small grid (points/axis)")
     args_parser.add_argument("--cli-high", type=int, default=None, help="target 3b large grid")
     args_parser.add_argument("--cli-low", type=int, default=None, help="target 3b small grid")
+    args_parser.add_argument(
+        "--baseline-tree", type=Path, default=None,
+        help="target 3b: also time the jobs of the code in this directory (an exported older "
+        "tree), interleaved",
+    )  # fmt: skip
     args_parser.add_argument("--child", type=int, default=None, help=argparse.SUPPRESS)
     args = args_parser.parse_args()
     if args.child is not None:
@@ -324,6 +349,7 @@ def main() -> None:
         args.cli_high or (120 if args.quick else 2000),
         args.cli_low or (30 if args.quick else 500),
         1 if args.quick else min(repeats, 3),
+        args.baseline_tree,
     )
 
 
