@@ -221,24 +221,34 @@ def task_space_grid(
     # Each thread takes the next block not yet taken (a thread slowed by the job's other
     # threads takes fewer); the calling thread finishes the blocks done, in order, between
     # its own.
+    # A failure or an interrupt on any thread stops the others after their current block.
     taken = itertools.count()
     sums: list[tuple[int, float, int] | None] = [None] * len(blocks)
     solved = [threading.Event() for _ in blocks]
+    stop = threading.Event()
 
     def take_blocks(slot: int) -> None:
-        while (index := next(taken)) < len(blocks):
-            sums[index] = solve(blocks[index], slot)
-            solved[index].set()
+        try:
+            while not stop.is_set() and (index := next(taken)) < len(blocks):
+                sums[index] = solve(blocks[index], slot)
+                solved[index].set()
+        except BaseException:
+            stop.set()
+            raise
 
     finished = 0
     with ThreadPoolExecutor(threads - 1, thread_name_prefix="manip-grid") as helpers:
         pending = [helpers.submit(take_blocks, slot) for slot in range(1, threads)]
-        while (index := next(taken)) < len(blocks):
-            sums[index] = solve(blocks[index], 0)
-            solved[index].set()
-            while finished < len(blocks) and solved[finished].is_set():
-                finish(blocks[finished], sums[finished])
-                finished += 1
+        try:
+            while not stop.is_set() and (index := next(taken)) < len(blocks):
+                sums[index] = solve(blocks[index], 0)
+                solved[index].set()
+                while finished < len(blocks) and solved[finished].is_set():
+                    finish(blocks[finished], sums[finished])
+                    finished += 1
+        except BaseException:
+            stop.set()
+            raise
         for future in pending:
             future.result()  # a helper's failure is raised here
     for index in range(finished, len(blocks)):
