@@ -621,6 +621,42 @@ def test_configurations_reaching_returns_distinct_solutions_on_the_target():
         configurations_reaching(arm, np.array([3.5, 0.0]), 2, np.random.default_rng(0))
 
 
+class _RecordingGenerator:
+    """A generator that keeps every array ``uniform`` draws (the IK seeds)."""
+
+    def __init__(self, seed: int) -> None:
+        self._rng = np.random.default_rng(seed)
+        self.draws: list[np.ndarray] = []
+
+    def uniform(self, low, high, size):
+        draw = self._rng.uniform(low, high, size)
+        self.draws.append(draw)
+        return draw
+
+
+def test_configurations_reaching_seeds_fill_the_limit_box_and_pi_where_unbounded():
+    # The docstring's law: the random seeds are uniform over the joint limits, and over a
+    # turn (-pi, pi) for a joint whose limits are infinite. Seeds drawn outside the box (a
+    # limit replaced by -pi or pi) waste attempts on solutions that are then dropped, and a
+    # box collapsed to pi makes every seed alike, so the configurations stop spreading over
+    # the self-motion.
+    arm = Arm("RRR", (1.0, 1.0, 1.0), limits=((-np.inf, np.inf), (0.2, 1.4), (-1.4, -0.2)))
+    target = arm.forward_kinematics(np.array([0.3, 0.8, -0.8]))
+    rng = _RecordingGenerator(3)
+    q = configurations_reaching(arm, target, 12, rng)
+    seeds = np.concatenate(rng.draws)
+    lower = np.array([-PI, 0.2, -1.4])
+    upper = np.array([PI, 1.4, -0.2])
+    assert np.all((seeds >= lower) & (seeds <= upper))
+    width = upper - lower
+    assert np.all(seeds.min(axis=0) < lower + 0.15 * width)
+    assert np.all(seeds.max(axis=0) > upper - 0.15 * width)
+    assert q.shape == (12, 3)
+    assert arm.within_limits(q).all()
+    np.testing.assert_allclose(arm.forward_kinematics(q), np.broadcast_to(target, (12, 2)), atol=1e-8)
+    assert len(np.unique(np.round(q, 6), axis=0)) == 12
+
+
 def test_joint_space_tracks_a_path_along_the_singular_inner_boundary():
     # On r = 1 the RR arm (3, 2) is folded (q2 = pi) and J is singular, yet the IK moves
     # smoothly: the feedforward must follow the IK, not the min-norm inverse of J.
