@@ -553,3 +553,53 @@ def test_radial_range_with_limits_is_the_range_of_the_radius_over_the_limit_box(
             pick = np.argmin(fine_radii) if bound == inner else np.argmax(fine_radii)
             centre, spacing = points[pick], spacing / 10
         assert abs(np.linalg.norm(arm.forward_kinematics(centre)) - bound) < 1e-6
+
+
+def test_at_limits_is_some_restricting_coordinate_at_or_past_a_limit_after_wrapping():
+    # Joint 0 turns freely (never at a limit), joint 1 is a revolute (-1, 1) compared after
+    # wrapping to (-pi, pi], joint 2 a slide (0.5, 1.5); a batch of (2, 4) configurations.
+    arm = Arm("RRP", (1.0, 1.0, 0.0), limits=((-PI, PI), (-1.0, 1.0), (0.5, 1.5)))
+    inside = [3.0, 0.2, 1.0]
+    cases = {
+        (0, 0): (inside, False),
+        (0, 1): ([-PI, 0.2, 1.0], False),  # a full turn's "limit" restricts nothing
+        (0, 2): ([3.0, 1.0, 1.0], True),  # at the revolute upper limit
+        (0, 3): ([3.0, -1.0, 1.0], True),  # at its lower one
+        (1, 0): ([3.0, 0.2 + 2 * PI, 1.0], False),  # wrapped into the limits
+        (1, 1): ([3.0, 1.2 - 2 * PI, 1.0], True),  # wrapped to 1.2, past the upper limit
+        (1, 2): ([3.0, 0.2, 0.5], True),  # the slide at its lower limit
+        (1, 3): ([3.0, 0.2, 1.7], True),  # past its upper one
+    }
+    q = np.empty((2, 4, 3))
+    expected = np.empty((2, 4), dtype=bool)
+    for index, (value, at_limit) in cases.items():
+        q[index], expected[index] = value, at_limit
+    np.testing.assert_array_equal(arm.at_limits(q), expected)
+    assert not arm.at_limits(np.array(inside))
+    assert arm.at_limits(np.array([0, 1, 1])).shape == ()  # integers are configurations too
+    assert not rrr_arm().at_limits(np.array([PI, -PI, PI]))  # full turns everywhere
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("elbow", ("up", "down"))
+@pytest.mark.parametrize("kind", ("RR", "RP", "PR", "RR0", "PR0"))
+def test_ik_with_jacobian_is_the_ik_and_the_jacobian_at_its_solution(kind, elbow, convention):
+    arms = {
+        "RR0": Arm("RR", (2.0, 0.0), angle_convention=convention),  # a zero link
+        "PR0": Arm("PR", (1.0, 0.0), limits=((-1.0, 1.0), (-PI, PI)), angle_convention=convention),
+    }
+    arm = arms[kind] if kind in arms else make_arm(kind, convention)
+    points = task_grid(arm.reach * 1.1, 9)  # (9, 9, 2), reachable and not
+    q, reachable, jacobian = arm.inverse_kinematics_with_jacobian(points, elbow=elbow)
+    q_ik, reachable_ik = arm.inverse_kinematics(points, elbow=elbow)
+    np.testing.assert_array_equal(q, q_ik)
+    np.testing.assert_array_equal(reachable, reachable_ik)
+    assert jacobian.shape == (9, 9, 2, 2)
+    np.testing.assert_allclose(jacobian, finite_difference_jacobian(arm, q), atol=1e-7)
+    np.testing.assert_allclose(jacobian, arm.jacobian(q), atol=1e-12)
+    one_q, one_reachable, one_jacobian = arm.inverse_kinematics_with_jacobian(
+        points[4, 6], elbow=elbow
+    )
+    np.testing.assert_array_equal(one_q, q[4, 6])
+    assert one_reachable == reachable[4, 6]
+    np.testing.assert_allclose(one_jacobian, arm.jacobian(q[4, 6]), atol=1e-12)

@@ -653,7 +653,7 @@ def test_configurations_reaching_seeds_fill_the_limit_box_and_pi_where_unbounded
     assert np.all(seeds.max(axis=0) > upper - 0.15 * width)
     assert q.shape == (12, 3)
     assert arm.within_limits(q).all()
-    np.testing.assert_allclose(arm.forward_kinematics(q), np.broadcast_to(target, (12, 2)), atol=1e-8)
+    np.testing.assert_allclose(arm.forward_kinematics(q), [target] * 12, atol=1e-8)
     assert len(np.unique(np.round(q, 6), axis=0)) == 12
 
 
