@@ -603,3 +603,38 @@ def test_ik_with_jacobian_is_the_ik_and_the_jacobian_at_its_solution(kind, elbow
     np.testing.assert_array_equal(one_q, q[4, 6])
     assert one_reachable == reachable[4, 6]
     np.testing.assert_allclose(one_jacobian, arm.jacobian(q[4, 6]), atol=1e-12)
+
+
+def test_numeric_ik_converged_means_on_the_target_within_the_limits_and_slides_are_not_wrapped():
+    # A slide far past pi: revolute values are wrapped to (-pi, pi], a slide's never is.
+    slider = Arm("PRR", (0.5, 1.0, 0.7), limits=((-5.0, 5.0), (-PI, PI), (-PI, PI)))
+    target = slider.forward_kinematics(np.array([4.2, 0.4, -0.6]))
+    q, converged = slider.inverse_kinematics_numeric(target[None], np.array([3.0, 0.0, 0.0]))
+    assert converged[0] and q[0, 0] > PI
+    np.testing.assert_allclose(slider.forward_kinematics(q), target[None], atol=1e-9)
+    # The same target reached outside the limits is not converged; inside them it is.
+    limited = Arm("RRR", (1.0, 1.0, 1.0), limits=((-PI, PI), (0.0, PI), (0.0, PI)))
+    target = limited.forward_kinematics(np.array([0.3, 0.8, 0.5]))
+    seeds = np.array([[0.3, 0.8, 0.5], [1.5, -0.8, -0.5]])  # on each side of the limit
+    q, converged = limited.inverse_kinematics_numeric(np.stack([target, target]), seeds)
+    np.testing.assert_allclose(limited.forward_kinematics(q), [target, target], atol=1e-9)
+    np.testing.assert_array_equal(converged, limited.within_limits(q))
+    np.testing.assert_array_equal(converged, [True, False])
+
+
+@pytest.mark.parametrize("tolerance", (1e-6, 1e-3))
+def test_numeric_ik_converges_to_the_tolerance_times_the_reach(tolerance):
+    # RRR (reach 3): a target beyond the reach by half of (tolerance x reach) converges, one
+    # beyond it by twice that does not; the iteration stops near the nearest configuration,
+    # the stretched chain pointing at the target (damped steps approach it slowly).
+    arm = rrr_arm()
+    bearing = np.array([np.cos(0.7), np.sin(0.7)])
+    reach = 3.0
+    targets = np.stack([(reach + s * tolerance * reach) * bearing for s in (0.5, 2.0)])
+    q, converged = arm.inverse_kinematics_numeric(
+        targets, np.array([0.6, 0.05, 0.05]), tolerance=tolerance
+    )
+    np.testing.assert_array_equal(converged, [True, False])
+    np.testing.assert_allclose(
+        arm.forward_kinematics(q[1]), reach * bearing, atol=5 * tolerance * reach
+    )
