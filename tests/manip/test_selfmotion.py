@@ -18,8 +18,10 @@ from manip.errors import ManipError
 from manip.metrics import metric_function
 from manip.selfmotion import (
     SelfMotionBudget,
+    _ascend,
     _configuration,
     _project_length,
+    _score,
     best_over_self_motion,
     chart_gradient,
     chart_values,
@@ -440,3 +442,38 @@ def test_the_charts_reach_has_the_slack_of_rr_elbow_and_beyond_it_the_nearest_ri
     for metric in METRICS:
         values, _ = chart_values(arm, metric, np.zeros((2, 1)), np.ones(2), points)
         assert not np.isnan(values).any(), metric
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered in subtract")
+@pytest.mark.parametrize(("metric", "reduce"), [("yoshikawa", "max"), ("isotropy", "max"),
+                                                ("condition", "min")])  # fmt: skip
+def test_the_ascent_never_loses_and_where_it_converged_the_metric_is_stationary(metric, reduce):
+    """The quasi-Newton ascent from random chart points of an RRRR arm: each row's score is
+    never below its start and is the chart's value at the row's final distal joints, and where
+    a row reports convergence, central differences of the chart's values along the distal
+    joints vanish (relative to the value): a local optimum, not merely a stalled step."""
+    arm = Arm("RRRR", (1.0, 0.7, 0.9, 0.5))
+    rng = np.random.default_rng(5)
+    radius = rng.uniform(0.3, 2.8, 40)
+    points = np.stack([radius, np.zeros_like(radius)], axis=-1)
+    start = rng.uniform(-PI, PI, (40, 2))
+    branch = rng.choice([-1.0, 1.0], 40)
+    values, reachable = chart_values(arm, metric, start, branch, points)
+    start_score = _score(values, reachable, reduce)
+    score, d, converged = _ascend(arm, metric, reduce, start_score, start, branch, points, 150)
+    alive = np.isfinite(start_score)
+    assert alive.sum() >= 20 and converged[alive].sum() >= 0.8 * alive.sum()
+    assert np.all(score[alive] >= start_score[alive])
+    final, final_reachable = chart_values(arm, metric, d, branch, points)
+    np.testing.assert_array_equal(_score(final, final_reachable, reduce)[alive], score[alive])
+    step = 1e-5
+    difference = np.stack(
+        [
+            chart_values(arm, metric, d + step * e, branch, points)[0]
+            - chart_values(arm, metric, d - step * e, branch, points)[0]
+            for e in np.eye(2)
+        ],
+        axis=-1,
+    ) / (2 * step)
+    done = alive & converged
+    assert np.all(np.linalg.norm(difference[done], axis=-1) < 1e-4 * np.maximum(1.0, final[done]))
