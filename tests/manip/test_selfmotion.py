@@ -477,3 +477,38 @@ def test_the_ascent_never_loses_and_where_it_converged_the_metric_is_stationary(
     ) / (2 * step)
     done = alive & converged
     assert np.all(np.linalg.norm(difference[done], axis=-1) < 1e-4 * np.maximum(1.0, final[done]))
+
+
+@pytest.mark.parametrize("metric", ["isotropy", "yoshikawa"])
+def test_spreading_to_neighbours_is_never_worse_and_ends_where_no_neighbour_helps(metric):
+    """With a budget too small to search well, points on a line of radii (each one's
+    neighbours the radii beside it) share their configurations: the map is nowhere worse
+    than without neighbours, better at most points, and at the end no point's value is beaten
+    by a neighbour's final distal joints and branch tried on it (the passes' fixed point)."""
+    arm = Arm("RRRR", (1.0, 0.7, 0.9, 0.5))
+    radius = np.linspace(0.3, 2.8, 30)
+    points = np.stack([radius, np.zeros_like(radius)], axis=-1)
+    index = np.arange(30)
+    neighbours = np.stack([index - 1, np.where(index + 1 < 30, index + 1, -1)], axis=-1)
+    budget = SelfMotionBudget(4, 1, 3)
+    alone = best_over_self_motion(arm, metric, points, budget)
+    shared = best_over_self_motion(arm, metric, points, budget, neighbours=neighbours)
+    assert np.all(shared.values >= alone.values)
+    assert np.sum(shared.values > alone.values + 1e-9) >= 15
+    np.testing.assert_allclose(arm.forward_kinematics(shared.q), points, atol=1e-12)
+    # Each result's chart point: its relative distal joints, and the branch that gives its value.
+    d = arm.to_relative(shared.q)[:, 2:]
+    on_branch = np.stack(
+        [chart_values(arm, metric, d, np.full(30, sign), points)[0] for sign in (1.0, -1.0)],
+        axis=-1,
+    )
+    gap = np.abs(on_branch - shared.values[:, None])
+    assert np.all(gap.min(axis=-1) < 1e-12)
+    branch = np.where(gap[:, 0] <= gap[:, 1], 1.0, -1.0)
+    for column in range(2):
+        source = neighbours[:, column]
+        has = source >= 0
+        values, reachable = chart_values(arm, metric, d[source[has]], branch[source[has]],
+                                         points[has])  # fmt: skip
+        tried = np.where(reachable, values, -np.inf)
+        assert np.all(tried <= shared.values[has] * (1 + 1e-12))
