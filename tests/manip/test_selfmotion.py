@@ -22,6 +22,7 @@ from manip.selfmotion import (
     _configuration,
     _project_length,
     _score,
+    _stretch_to,
     best_over_self_motion,
     chart_gradient,
     chart_values,
@@ -512,3 +513,73 @@ def test_spreading_to_neighbours_is_never_worse_and_ends_where_no_neighbour_help
                                          points[has])  # fmt: skip
         tried = np.where(reachable, values, -np.inf)
         assert np.all(tried <= shared.values[has] * (1 + 1e-12))
+
+
+def _distal_length_by_forward_kinematics(arm, d):
+    """``ℓ``: the reach of links 2 … n as an arm of their own, joint 2 at 0 (eq. 1)."""
+    chain = Arm("R" * (arm.dof - 1), arm.lengths[1:])
+    q = np.concatenate([np.zeros((*d.shape[:-1], 1)), d], axis=-1)
+    return np.linalg.norm(chain.forward_kinematics(q), axis=-1)
+
+
+def test_projecting_onto_a_distal_length_reaches_it_and_its_first_step_is_the_newton_step():
+    """eq. 6 on an RRRRR arm (distal joints q₃ … q₅, q₄'s limited): the projection reaches
+    ``ℓ*`` to 10⁻¹⁴ Σa, one iteration is ``d − (ℓ − ℓ*) ∇ℓ / |∇ℓ|²`` with ``∇ℓ`` by central
+    differences, full-turn joints come back wrapped to (−π, π] and the limited one as it is."""
+    arm = Arm("RRRRR", (1.0, 0.9, 0.8, 0.7, 0.6),
+              limits=((-PI, PI), (-PI, PI), (-PI, PI), (-2.5, 2.5), (-PI, PI)))  # fmt: skip
+    rng = np.random.default_rng(11)
+    d = rng.uniform(-3.1, 3.1, (50, 3))  # near ±π: steps cross it
+    wanted = rng.uniform(0.6, 2.2, 50)  # the distal chain's lengths span [0, 2.4]
+    projected = _project_length(arm, d, wanted)
+    np.testing.assert_allclose(
+        _distal_length_by_forward_kinematics(arm, projected), wanted, rtol=0, atol=4e-14 * 4.0
+    )
+    assert np.all((projected[:, [0, 2]] > -PI) & (projected[:, [0, 2]] <= PI))
+    one = _project_length(arm, d, wanted, iterations=1)
+    step = 1e-6
+    gradient = np.stack(
+        [
+            _distal_length_by_forward_kinematics(arm, d + step * e)
+            - _distal_length_by_forward_kinematics(arm, d - step * e)
+            for e in np.eye(3)
+        ],
+        axis=-1,
+    ) / (2 * step)
+    error = _distal_length_by_forward_kinematics(arm, d) - wanted
+    newton = d - (error / np.sum(gradient**2, axis=-1))[:, None] * gradient
+    newton[:, [0, 2]] = wrap_angle(newton[:, [0, 2]])
+    np.testing.assert_allclose(one, newton, atol=1e-7)
+    assert np.any(np.abs(newton[:, 1]) > PI)  # the limited joint's step left (−π, π]
+    # (..., n − 2) batches and a scalar length.
+    batch = _project_length(arm, d.reshape(5, 10, 3), 1.2)
+    assert batch.shape == (5, 10, 3)
+    np.testing.assert_allclose(_distal_length_by_forward_kinematics(arm, batch), 1.2, atol=1e-13)
+
+
+def test_stretching_towards_the_stretched_chain_stops_where_the_length_is_reached():
+    """``_stretch_to``: on the segment from ``d`` to the stretched chain, the first point
+    (to 2⁻³⁰ of the way) whose distal length reaches ``ℓ*``; the stretched chain where even
+    it is shorter."""
+    arm = Arm("RRRR", (1.0, 0.8, 0.7, 0.6))
+    rng = np.random.default_rng(2)
+    d = rng.uniform(-PI, PI, (40, 2))
+    stretched = np.zeros(2)
+    start = _distal_length_by_forward_kinematics(arm, d)
+    wanted = start + rng.uniform(0.0, 1.0, 40) * (2.1 - start)  # ℓ(stretched) = 2.1
+    wanted[:5] = 2.2  # longer than the stretched chain
+    moved = _stretch_to(arm, stretched, d, wanted)
+    share = np.linalg.norm(moved - d, axis=-1) / np.linalg.norm(stretched - d, axis=-1)
+    np.testing.assert_allclose(moved, d + share[:, None] * (stretched - d), atol=1e-12)
+    np.testing.assert_allclose(moved[:5], 0.0, atol=1e-12)
+    reached = _distal_length_by_forward_kinematics(arm, moved[5:])
+    assert np.all(reached >= wanted[5:] - 1e-12)
+    # Along the segment ℓ stays below ℓ* before that share (a scan at 1/400 steps).
+    along = np.linspace(0.0, 1.0, 401)[:, None]
+    lengths = _distal_length_by_forward_kinematics(
+        arm, d[None, 5:] + along[..., None] * (stretched - d[None, 5:])
+    )  # (401, 35)
+    below = lengths < wanted[None, 5:]
+    first_reached = np.argmax(~below, axis=0) / 400  # the scan's first share reaching ℓ*
+    assert np.all(share[5:] <= first_reached + 1e-9)
+    assert np.all(share[5:] > first_reached - 1 / 400 - 1e-9)
