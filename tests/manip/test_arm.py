@@ -638,3 +638,25 @@ def test_numeric_ik_converges_to_the_tolerance_times_the_reach(tolerance):
     np.testing.assert_allclose(
         arm.forward_kinematics(q[1]), reach * bearing, atol=5 * tolerance * reach
     )
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("kind", ("RPR", "PRR", "RRR"))
+def test_jacobian_derivatives_of_one_configuration_and_of_a_batch_are_the_differences(
+    kind, convention
+):
+    # ∂J/∂q_k by central differences of the Jacobian, for a single q (n,) and a (2, 3, n) batch.
+    arm = make_arm(kind, convention)
+    q = random_configurations(arm, (2, 3), seed=4)
+    step = 1e-6
+    difference = np.stack(
+        [(arm.jacobian(q + step * e) - arm.jacobian(q - step * e)) / (2 * step)
+         for e in np.eye(arm.dof)],
+        axis=-3,
+    )  # fmt: skip
+    derivatives = arm.jacobian_derivatives(q)
+    assert derivatives.shape == (2, 3, arm.dof, 2, arm.dof)
+    np.testing.assert_allclose(derivatives, difference, atol=1e-8)
+    one = arm.jacobian_derivatives(q[1, 2])
+    assert one.shape == (arm.dof, 2, arm.dof)
+    np.testing.assert_allclose(one, difference[1, 2], atol=1e-8)
