@@ -655,6 +655,14 @@ def test_configurations_reaching_seeds_fill_the_limit_box_and_pi_where_unbounded
     assert arm.within_limits(q).all()
     np.testing.assert_allclose(arm.forward_kinematics(q), [target] * 12, atol=1e-8)
     assert len(np.unique(np.round(q, 6), axis=0)) == 12
+    # A target that one attempt's seeds do not serve: the second attempt draws new seeds
+    # (not the first's again, which would give its configurations twice).
+    target = arm.forward_kinematics(np.array([0.3, 0.7, -0.7]))
+    rng = _RecordingGenerator(3)
+    q = configurations_reaching(arm, target, 12, rng)
+    assert len(rng.draws) >= 2
+    np.testing.assert_allclose(arm.forward_kinematics(q), [target] * 12, atol=1e-8)
+    assert len(np.unique(np.round(q, 6), axis=0)) == 12
 
 
 def test_joint_space_tracks_a_path_along_the_singular_inner_boundary():
