@@ -660,3 +660,39 @@ def test_jacobian_derivatives_of_one_configuration_and_of_a_batch_are_the_differ
     one = arm.jacobian_derivatives(q[1, 2])
     assert one.shape == (arm.dof, 2, arm.dof)
     np.testing.assert_allclose(one, difference[1, 2], atol=1e-8)
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("elbow", ("up", "down"))
+def test_closed_form_ik_of_degenerate_arms_reaches_exactly_their_workspace(elbow, convention):
+    # A zero link leaves one link: the RR arm reaches the circle of radius a1 + a2 only, the
+    # PR arm the slider's segment of y = 0; equal RR links reach the base. Where reachable the
+    # IK's configuration is on the target and its Jacobian is the arm's there.
+    angles = np.linspace(-3.0, 3.0, 7)
+    circle2 = 2.0 * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    cases = [
+        (Arm("RR", (2.0, 0.0), angle_convention=convention), circle2, 0.98 * circle2),
+        (Arm("RR", (0.0, 2.0), angle_convention=convention), circle2, 1.02 * circle2),
+        (
+            Arm("PR", (1.0, 0.0), limits=((-1.0, 1.0), (-PI, PI)), angle_convention=convention),
+            np.array([[0.2, 0.0], [1.0, 0.0], [1.9, 0.0]]),
+            np.array([[0.5, 0.01], [2.5, 0.0], [-0.5, 0.0]]),
+        ),
+        (
+            Arm("RR", (1.5, 1.5), angle_convention=convention),
+            np.array([[0.0, 0.0], [3.0, 0.0], [0.0, -1.0]]),
+            np.array([[3.1, 0.0], [0.0, 3.01], [-2.2, 2.2]]),
+        ),
+    ]
+    for arm, inside, outside in cases:
+        q, reachable, jacobian = arm.inverse_kinematics_with_jacobian(inside, elbow=elbow)
+        assert reachable.all(), arm
+        np.testing.assert_allclose(arm.forward_kinematics(q), inside, atol=1e-12)
+        np.testing.assert_allclose(jacobian, arm.jacobian(q), atol=1e-12)
+        assert np.all((q[:, arm.is_revolute] > -PI) & (q[:, arm.is_revolute] <= PI))
+        _, reachable = arm.inverse_kinematics(outside, elbow=elbow)
+        assert not reachable.any(), arm
+        for x in inside:  # one target at a time: the same answers
+            one_q, one_reachable = arm.inverse_kinematics(x, elbow=elbow)
+            assert one_q.shape == (2,) and one_reachable.shape == ()
+            np.testing.assert_allclose(arm.forward_kinematics(one_q), x, atol=1e-12)
