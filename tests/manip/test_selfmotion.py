@@ -583,3 +583,33 @@ def test_stretching_towards_the_stretched_chain_stops_where_the_length_is_reache
     first_reached = np.argmax(~below, axis=0) / 400  # the scan's first share reaching ℓ*
     assert np.all(share[5:] <= first_reached + 1e-9)
     assert np.all(share[5:] > first_reached - 1 / 400 - 1e-9)
+
+
+@pytest.mark.parametrize(("metric", "reduce"), [("yoshikawa", "max"), ("isotropy", "min")])
+def test_with_few_samples_the_points_they_miss_near_the_base_and_rim_are_still_solved(
+    metric, reduce
+):
+    """Near the base and the rim only a thin band of distal lengths reaches a point (eq. 2),
+    which 8 Halton samples miss: the repaired starts (samples moved onto a length that
+    reaches) must still find the optimum, both ways, of a dense scan of q₃ (RRR, the chart's
+    one distal joint, 2·10⁴ steps)."""
+    arm = Arm("RRR", (1.0, 0.8, 0.6))
+    radii = np.array([0.0, 0.01, 0.2, 0.4, 2.3, 2.35, 2.38, 2.399])
+    points = np.stack([radii, np.zeros_like(radii)], axis=-1)
+    found = best_over_self_motion(arm, metric, points, SelfMotionBudget(8, 4, 100), reduce)
+    q3 = np.linspace(-PI, PI, 20001)
+    sign = 1.0 if reduce == "max" else -1.0
+    best = np.full(radii.size, -np.inf)
+    for branch in (1.0, -1.0):
+        values, reachable = chart_values(
+            arm,
+            metric,
+            np.broadcast_to(q3[:, None, None], (q3.size, radii.size, 1)),
+            np.full((q3.size, radii.size), branch),
+            np.broadcast_to(points, (q3.size, radii.size, 2)),
+        )
+        best = np.maximum(best, np.where(reachable, sign * values, -np.inf).max(axis=0))
+    assert np.isfinite(best).all()
+    gap = sign * found.values - best  # ≥ 0 up to the scan's resolution, and small
+    assert np.all(gap > -1e-9) and np.all(gap < 1e-4), gap
+    np.testing.assert_allclose(arm.forward_kinematics(found.q), points, atol=1e-12)
