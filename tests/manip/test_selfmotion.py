@@ -22,6 +22,7 @@ from manip.selfmotion import (
     _configuration,
     _project_length,
     _score,
+    _spread,
     _stretch_to,
     best_over_self_motion,
     chart_gradient,
@@ -613,3 +614,34 @@ def test_with_few_samples_the_points_they_miss_near_the_base_and_rim_are_still_s
     gap = sign * found.values - best  # ≥ 0 up to the scan's resolution, and small
     assert np.all(gap > -1e-9) and np.all(gap < 1e-4), gap
     np.testing.assert_allclose(arm.forward_kinematics(found.q), points, atol=1e-12)
+
+
+def test_a_point_takes_a_better_neighbours_start_whichever_its_index():
+    """``_spread`` on four points of an RRR arm set up by hand: points 1 and 2 start at the
+    worst of their self-motion; point 1's one neighbour is point 0 (the first index), point
+    2's is point 3 (the last) after an empty slot (−1). Each takes its neighbour's
+    configuration, which beats its own, and climbs from it: it ends at least as good as
+    that start on it, and at the best of a dense scan of its self-motion."""
+    arm = Arm("RRR", (1.0, 0.8, 0.6))
+    radii = np.array([1.5, 1.52, 1.54, 1.56])
+    points = np.stack([radii, np.zeros_like(radii)], axis=-1)
+    q3 = np.linspace(-PI, PI, 20001)
+    values, reachable = chart_values(
+        arm, "yoshikawa", np.broadcast_to(q3[:, None, None], (q3.size, 4, 1)),
+        np.ones((q3.size, 4)), np.broadcast_to(points, (q3.size, 4, 2)),
+    )  # fmt: skip
+    values = np.where(reachable, values, np.nan)
+    best, worst = np.nanargmax(values, axis=0), np.nanargmin(values, axis=0)
+    d = q3[np.where([True, False, False, True], best, worst)][:, None]
+    branch = np.ones(4)
+    score = _score(*chart_values(arm, "yoshikawa", d, branch, points), "max")
+    neighbours = np.array([[-1, -1], [0, -1], [-1, 3], [-1, -1]])
+    starts = {1: d[0], 2: d[3]}
+    on_point = {k: chart_values(arm, "yoshikawa", v[None], branch[:1], points[k : k + 1])[0][0]
+                for k, v in starts.items()}  # fmt: skip
+    assert on_point[1] > score[1] + 0.01 and on_point[2] > score[2] + 0.01
+    converged = np.zeros(4, dtype=bool)
+    _spread(arm, "yoshikawa", "max", points, neighbours, 100, score, d, branch, converged)
+    for k in (1, 2):
+        assert score[k] >= on_point[k]
+        assert score[k] == pytest.approx(np.nanmax(values[:, k]), abs=1e-6)
