@@ -696,3 +696,22 @@ def test_closed_form_ik_of_degenerate_arms_reaches_exactly_their_workspace(elbow
             one_q, one_reachable = arm.inverse_kinematics(x, elbow=elbow)
             assert one_q.shape == (2,) and one_reachable.shape == ()
             np.testing.assert_allclose(arm.forward_kinematics(one_q), x, atol=1e-12)
+
+
+def test_a_joints_limits_restrict_it_when_a_prismatic_or_a_revolute_span_below_a_full_turn():
+    # Arm.restricting from its definition: every slide, and a revolute joint whose span is
+    # under 2 pi (a span of a full turn or more, e.g. (-4, 4), restricts nothing and may lie
+    # beyond +-pi; a narrower one must lie within [-pi, pi]).
+    arm = Arm(
+        "RPRRR",
+        (1.0, 0.5, 1.0, 1.0, 1.0),
+        limits=((-4.0, 4.0), (0.5, 1.5), (-PI, PI), (-2.75, 2.75), (-PI, PI - 1e-9)),
+    )
+    np.testing.assert_array_equal(arm.restricting, [False, True, False, True, True])
+    assert arm.lengths == (1.0, 0.5, 1.0, 1.0, 1.0)
+    assert not arm.within_limits(np.array([3.9, 1.0, 0.0, 2.9, 0.0]))
+    assert arm.within_limits(np.array([3.9, 1.0, 3.0, 2.7, 0.0]))
+    with pytest.raises(InvalidArmError, match=r"arm.limits\[0\]"):
+        Arm("RR", (1.0, 1.0), limits=((-3.5, 2.5), (-PI, PI)))
+    with pytest.raises(InvalidArmError, match=r"arm.limits\[1\]: need lower < upper"):
+        Arm("RR", (1.0, 1.0), limits=((-PI, PI), (0.5, 0.5)))
