@@ -715,3 +715,14 @@ def test_a_joints_limits_restrict_it_when_a_prismatic_or_a_revolute_span_below_a
         Arm("RR", (1.0, 1.0), limits=((-3.5, 2.5), (-PI, PI)))
     with pytest.raises(InvalidArmError, match=r"arm.limits\[1\]: need lower < upper"):
         Arm("RR", (1.0, 1.0), limits=((-PI, PI), (0.5, 0.5)))
+
+
+@pytest.mark.parametrize("elbow", ("up", "down"))
+def test_rp_ik_with_link_offsets_reaches_on_both_branches(elbow):
+    # Offsets a1, a2 along the slider: "down" points the link away, d = -r - a1 - a2.
+    arm = Arm("RP", (0.3, 0.2), limits=((-PI, PI), (-4.0, 4.0)))
+    angles = np.linspace(-3.0, 3.0, 7)
+    x = 1.7 * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    q, reachable = arm.inverse_kinematics(x, elbow=elbow)
+    assert reachable.all()
+    np.testing.assert_allclose(arm.forward_kinematics(q), x, atol=1e-12)
