@@ -553,3 +553,176 @@ def test_radial_range_with_limits_is_the_range_of_the_radius_over_the_limit_box(
             pick = np.argmin(fine_radii) if bound == inner else np.argmax(fine_radii)
             centre, spacing = points[pick], spacing / 10
         assert abs(np.linalg.norm(arm.forward_kinematics(centre)) - bound) < 1e-6
+
+
+def test_at_limits_is_some_restricting_coordinate_at_or_past_a_limit_after_wrapping():
+    # Joint 0 turns freely (never at a limit), joint 1 is a revolute (-1, 1) compared after
+    # wrapping to (-pi, pi], joint 2 a slide (0.5, 1.5); a batch of (2, 4) configurations.
+    arm = Arm("RRP", (1.0, 1.0, 0.0), limits=((-PI, PI), (-1.0, 1.0), (0.5, 1.5)))
+    inside = [3.0, 0.2, 1.0]
+    cases = {
+        (0, 0): (inside, False),
+        (0, 1): ([-PI, 0.2, 1.0], False),  # a full turn's "limit" restricts nothing
+        (0, 2): ([3.0, 1.0, 1.0], True),  # at the revolute upper limit
+        (0, 3): ([3.0, -1.0, 1.0], True),  # at its lower one
+        (1, 0): ([3.0, 0.2 + 2 * PI, 1.0], False),  # wrapped into the limits
+        (1, 1): ([3.0, 1.2 - 2 * PI, 1.0], True),  # wrapped to 1.2, past the upper limit
+        (1, 2): ([3.0, 0.2, 0.5], True),  # the slide at its lower limit
+        (1, 3): ([3.0, 0.2, 1.7], True),  # past its upper one
+    }
+    q = np.empty((2, 4, 3))
+    expected = np.empty((2, 4), dtype=bool)
+    for index, (value, at_limit) in cases.items():
+        q[index], expected[index] = value, at_limit
+    np.testing.assert_array_equal(arm.at_limits(q), expected)
+    assert not arm.at_limits(np.array(inside))
+    assert arm.at_limits(np.array([0, 1, 1])).shape == ()  # integers are configurations too
+    assert not rrr_arm().at_limits(np.array([PI, -PI, PI]))  # full turns everywhere
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("elbow", ("up", "down"))
+@pytest.mark.parametrize("kind", ("RR", "RP", "PR", "RR0", "PR0"))
+def test_ik_with_jacobian_is_the_ik_and_the_jacobian_at_its_solution(kind, elbow, convention):
+    arms = {
+        "RR0": Arm("RR", (2.0, 0.0), angle_convention=convention),  # a zero link
+        "PR0": Arm("PR", (1.0, 0.0), limits=((-1.0, 1.0), (-PI, PI)), angle_convention=convention),
+    }
+    arm = arms[kind] if kind in arms else make_arm(kind, convention)
+    points = task_grid(arm.reach * 1.1, 9)  # (9, 9, 2), reachable and not
+    q, reachable, jacobian = arm.inverse_kinematics_with_jacobian(points, elbow=elbow)
+    q_ik, reachable_ik = arm.inverse_kinematics(points, elbow=elbow)
+    np.testing.assert_array_equal(q, q_ik)
+    np.testing.assert_array_equal(reachable, reachable_ik)
+    assert jacobian.shape == (9, 9, 2, 2)
+    np.testing.assert_allclose(jacobian, finite_difference_jacobian(arm, q), atol=1e-7)
+    np.testing.assert_allclose(jacobian, arm.jacobian(q), atol=1e-12)
+    one_q, one_reachable, one_jacobian = arm.inverse_kinematics_with_jacobian(
+        points[4, 6], elbow=elbow
+    )
+    np.testing.assert_array_equal(one_q, q[4, 6])
+    assert one_reachable == reachable[4, 6]
+    np.testing.assert_allclose(one_jacobian, arm.jacobian(q[4, 6]), atol=1e-12)
+
+
+def test_numeric_ik_converged_means_on_the_target_within_the_limits_and_slides_are_not_wrapped():
+    # A slide far past pi: revolute values are wrapped to (-pi, pi], a slide's never is.
+    slider = Arm("PRR", (0.5, 1.0, 0.7), limits=((-5.0, 5.0), (-PI, PI), (-PI, PI)))
+    target = slider.forward_kinematics(np.array([4.2, 0.4, -0.6]))
+    q, converged = slider.inverse_kinematics_numeric(target[None], np.array([3.0, 0.0, 0.0]))
+    assert converged[0] and q[0, 0] > PI
+    np.testing.assert_allclose(slider.forward_kinematics(q), target[None], atol=1e-9)
+    # The same target reached outside the limits is not converged; inside them it is.
+    limited = Arm("RRR", (1.0, 1.0, 1.0), limits=((-PI, PI), (0.0, PI), (0.0, PI)))
+    target = limited.forward_kinematics(np.array([0.3, 0.8, 0.5]))
+    seeds = np.array([[0.3, 0.8, 0.5], [1.5, -0.8, -0.5]])  # on each side of the limit
+    q, converged = limited.inverse_kinematics_numeric(np.stack([target, target]), seeds)
+    np.testing.assert_allclose(limited.forward_kinematics(q), [target, target], atol=1e-9)
+    np.testing.assert_array_equal(converged, limited.within_limits(q))
+    np.testing.assert_array_equal(converged, [True, False])
+
+
+@pytest.mark.parametrize("tolerance", (1e-6, 1e-3))
+def test_numeric_ik_converges_to_the_tolerance_times_the_reach(tolerance):
+    # RRR (reach 3): a target beyond the reach by half of (tolerance x reach) converges, one
+    # beyond it by twice that does not; the iteration stops near the nearest configuration,
+    # the stretched chain pointing at the target (damped steps approach it slowly).
+    arm = rrr_arm()
+    bearing = np.array([np.cos(0.7), np.sin(0.7)])
+    reach = 3.0
+    targets = np.stack([(reach + s * tolerance * reach) * bearing for s in (0.5, 2.0)])
+    q, converged = arm.inverse_kinematics_numeric(
+        targets, np.array([0.6, 0.05, 0.05]), tolerance=tolerance
+    )
+    np.testing.assert_array_equal(converged, [True, False])
+    np.testing.assert_allclose(
+        arm.forward_kinematics(q[1]), reach * bearing, atol=5 * tolerance * reach
+    )
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("kind", ("RPR", "PRR", "RRR"))
+def test_jacobian_derivatives_of_one_configuration_and_of_a_batch_are_the_differences(
+    kind, convention
+):
+    # ∂J/∂q_k by central differences of the Jacobian, for a single q (n,) and a (2, 3, n) batch.
+    arm = make_arm(kind, convention)
+    q = random_configurations(arm, (2, 3), seed=4)
+    step = 1e-6
+    difference = np.stack(
+        [(arm.jacobian(q + step * e) - arm.jacobian(q - step * e)) / (2 * step)
+         for e in np.eye(arm.dof)],
+        axis=-3,
+    )  # fmt: skip
+    derivatives = arm.jacobian_derivatives(q)
+    assert derivatives.shape == (2, 3, arm.dof, 2, arm.dof)
+    np.testing.assert_allclose(derivatives, difference, atol=1e-8)
+    one = arm.jacobian_derivatives(q[1, 2])
+    assert one.shape == (arm.dof, 2, arm.dof)
+    np.testing.assert_allclose(one, difference[1, 2], atol=1e-8)
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("elbow", ("up", "down"))
+def test_closed_form_ik_of_degenerate_arms_reaches_exactly_their_workspace(elbow, convention):
+    # A zero link leaves one link: the RR arm reaches the circle of radius a1 + a2 only, the
+    # PR arm the slider's segment of y = 0; equal RR links reach the base. Where reachable the
+    # IK's configuration is on the target and its Jacobian is the arm's there.
+    angles = np.linspace(-3.0, 3.0, 7)
+    circle2 = 2.0 * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    cases = [
+        (Arm("RR", (2.0, 0.0), angle_convention=convention), circle2, 0.98 * circle2),
+        (Arm("RR", (0.0, 2.0), angle_convention=convention), circle2, 1.02 * circle2),
+        (
+            Arm("PR", (1.0, 0.0), limits=((-1.0, 1.0), (-PI, PI)), angle_convention=convention),
+            np.array([[0.2, 0.0], [1.0, 0.0], [1.9, 0.0]]),
+            np.array([[0.5, 0.01], [2.5, 0.0], [-0.5, 0.0]]),
+        ),
+        (
+            Arm("RR", (1.5, 1.5), angle_convention=convention),
+            np.array([[0.0, 0.0], [3.0, 0.0], [0.0, -1.0]]),
+            np.array([[3.1, 0.0], [0.0, 3.01], [-2.2, 2.2]]),
+        ),
+    ]
+    for arm, inside, outside in cases:
+        q, reachable, jacobian = arm.inverse_kinematics_with_jacobian(inside, elbow=elbow)
+        assert reachable.all(), arm
+        np.testing.assert_allclose(arm.forward_kinematics(q), inside, atol=1e-12)
+        np.testing.assert_allclose(jacobian, arm.jacobian(q), atol=1e-12)
+        assert np.all((q[:, arm.is_revolute] > -PI) & (q[:, arm.is_revolute] <= PI))
+        _, reachable = arm.inverse_kinematics(outside, elbow=elbow)
+        assert not reachable.any(), arm
+        for x in inside:  # one target at a time: the same answers
+            one_q, one_reachable = arm.inverse_kinematics(x, elbow=elbow)
+            assert one_q.shape == (2,) and one_reachable.shape == ()
+            np.testing.assert_allclose(arm.forward_kinematics(one_q), x, atol=1e-12)
+
+
+def test_a_joints_limits_restrict_it_when_a_prismatic_or_a_revolute_span_below_a_full_turn():
+    # Arm.restricting from its definition: every slide, and a revolute joint whose span is
+    # under 2 pi (a span of a full turn or more, e.g. (-4, 4), restricts nothing and may lie
+    # beyond +-pi; a narrower one must lie within [-pi, pi]).
+    arm = Arm(
+        "RPRRR",
+        (1.0, 0.5, 1.0, 1.0, 1.0),
+        limits=((-4.0, 4.0), (0.5, 1.5), (-PI, PI), (-2.75, 2.75), (-PI, PI - 1e-9)),
+    )
+    np.testing.assert_array_equal(arm.restricting, [False, True, False, True, True])
+    assert arm.lengths == (1.0, 0.5, 1.0, 1.0, 1.0)
+    assert not arm.within_limits(np.array([3.9, 1.0, 0.0, 2.9, 0.0]))
+    assert arm.within_limits(np.array([3.9, 1.0, 3.0, 2.7, 0.0]))
+    with pytest.raises(InvalidArmError, match=r"arm.limits\[0\]"):
+        Arm("RR", (1.0, 1.0), limits=((-3.5, 2.5), (-PI, PI)))
+    with pytest.raises(InvalidArmError, match=r"arm.limits\[1\]: need lower < upper"):
+        Arm("RR", (1.0, 1.0), limits=((-PI, PI), (0.5, 0.5)))
+
+
+@pytest.mark.parametrize("elbow", ("up", "down"))
+def test_rp_ik_with_link_offsets_reaches_on_both_branches(elbow):
+    # Offsets a1, a2 along the slider: "down" points the link away, d = -r - a1 - a2.
+    arm = Arm("RP", (0.3, 0.2), limits=((-PI, PI), (-4.0, 4.0)))
+    angles = np.linspace(-3.0, 3.0, 7)
+    x = 1.7 * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    q, reachable = arm.inverse_kinematics(x, elbow=elbow)
+    assert reachable.all()
+    np.testing.assert_allclose(arm.forward_kinematics(q), x, atol=1e-12)

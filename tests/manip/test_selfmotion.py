@@ -18,8 +18,12 @@ from manip.errors import ManipError
 from manip.metrics import metric_function
 from manip.selfmotion import (
     SelfMotionBudget,
+    _ascend,
     _configuration,
     _project_length,
+    _score,
+    _spread,
+    _stretch_to,
     best_over_self_motion,
     chart_gradient,
     chart_values,
@@ -440,3 +444,204 @@ def test_the_charts_reach_has_the_slack_of_rr_elbow_and_beyond_it_the_nearest_ri
     for metric in METRICS:
         values, _ = chart_values(arm, metric, np.zeros((2, 1)), np.ones(2), points)
         assert not np.isnan(values).any(), metric
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered in subtract")
+@pytest.mark.parametrize(("metric", "reduce"), [("yoshikawa", "max"), ("isotropy", "max"),
+                                                ("condition", "min")])  # fmt: skip
+def test_the_ascent_never_loses_and_where_it_converged_the_metric_is_stationary(metric, reduce):
+    """The quasi-Newton ascent from random chart points of an RRRR arm: each row's score is
+    never below its start and is the chart's value at the row's final distal joints, and where
+    a row reports convergence, central differences of the chart's values along the distal
+    joints vanish (relative to the value): a local optimum, not merely a stalled step."""
+    arm = Arm("RRRR", (1.0, 0.7, 0.9, 0.5))
+    rng = np.random.default_rng(5)
+    radius = rng.uniform(0.3, 2.8, 40)
+    points = np.stack([radius, np.zeros_like(radius)], axis=-1)
+    start = rng.uniform(-PI, PI, (40, 2))
+    branch = rng.choice([-1.0, 1.0], 40)
+    values, reachable = chart_values(arm, metric, start, branch, points)
+    start_score = _score(values, reachable, reduce)
+    score, d, converged = _ascend(arm, metric, reduce, start_score, start, branch, points, 150)
+    alive = np.isfinite(start_score)
+    assert alive.sum() >= 20 and converged[alive].sum() >= 0.8 * alive.sum()
+    assert np.all(score[alive] >= start_score[alive])
+    final, final_reachable = chart_values(arm, metric, d, branch, points)
+    np.testing.assert_array_equal(_score(final, final_reachable, reduce)[alive], score[alive])
+    step = 1e-5
+    difference = np.stack(
+        [
+            chart_values(arm, metric, d + step * e, branch, points)[0]
+            - chart_values(arm, metric, d - step * e, branch, points)[0]
+            for e in np.eye(2)
+        ],
+        axis=-1,
+    ) / (2 * step)
+    done = alive & converged
+    assert np.all(np.linalg.norm(difference[done], axis=-1) < 1e-4 * np.maximum(1.0, final[done]))
+
+
+@pytest.mark.parametrize("metric", ["isotropy", "yoshikawa"])
+def test_spreading_to_neighbours_is_never_worse_and_ends_where_no_neighbour_helps(metric):
+    """With a budget too small to search well, points on a line of radii (each one's
+    neighbours the radii beside it) share their configurations: the map is nowhere worse
+    than without neighbours, better at most points, and at the end no point's value is beaten
+    by a neighbour's final distal joints and branch tried on it (the passes' fixed point)."""
+    arm = Arm("RRRR", (1.0, 0.7, 0.9, 0.5))
+    radius = np.linspace(0.3, 2.8, 30)
+    points = np.stack([radius, np.zeros_like(radius)], axis=-1)
+    index = np.arange(30)
+    neighbours = np.stack([index - 1, np.where(index + 1 < 30, index + 1, -1)], axis=-1)
+    budget = SelfMotionBudget(4, 1, 3)
+    alone = best_over_self_motion(arm, metric, points, budget)
+    shared = best_over_self_motion(arm, metric, points, budget, neighbours=neighbours)
+    assert np.all(shared.values >= alone.values)
+    assert np.sum(shared.values > alone.values + 1e-9) >= 15
+    np.testing.assert_allclose(arm.forward_kinematics(shared.q), points, atol=1e-12)
+    # Each result's chart point: its relative distal joints, and the branch that gives its value.
+    d = arm.to_relative(shared.q)[:, 2:]
+    on_branch = np.stack(
+        [chart_values(arm, metric, d, np.full(30, sign), points)[0] for sign in (1.0, -1.0)],
+        axis=-1,
+    )
+    gap = np.abs(on_branch - shared.values[:, None])
+    assert np.all(gap.min(axis=-1) < 1e-12)
+    branch = np.where(gap[:, 0] <= gap[:, 1], 1.0, -1.0)
+    for column in range(2):
+        source = neighbours[:, column]
+        has = source >= 0
+        values, reachable = chart_values(arm, metric, d[source[has]], branch[source[has]],
+                                         points[has])  # fmt: skip
+        tried = np.where(reachable, values, -np.inf)
+        assert np.all(tried <= shared.values[has] * (1 + 1e-12))
+
+
+def _distal_length_by_forward_kinematics(arm, d):
+    """``ℓ``: the reach of links 2 … n as an arm of their own, joint 2 at 0 (eq. 1)."""
+    chain = Arm("R" * (arm.dof - 1), arm.lengths[1:])
+    q = np.concatenate([np.zeros((*d.shape[:-1], 1)), d], axis=-1)
+    return np.linalg.norm(chain.forward_kinematics(q), axis=-1)
+
+
+def test_projecting_onto_a_distal_length_reaches_it_and_its_first_step_is_the_newton_step():
+    """eq. 6 on an RRRRR arm (distal joints q₃ … q₅, q₄'s limited): the projection reaches
+    ``ℓ*`` to 10⁻¹⁴ Σa, one iteration is ``d − (ℓ − ℓ*) ∇ℓ / |∇ℓ|²`` with ``∇ℓ`` by central
+    differences, full-turn joints come back wrapped to (−π, π] and the limited one as it is."""
+    arm = Arm("RRRRR", (1.0, 0.9, 0.8, 0.7, 0.6),
+              limits=((-PI, PI), (-PI, PI), (-PI, PI), (-2.5, 2.5), (-PI, PI)))  # fmt: skip
+    rng = np.random.default_rng(11)
+    d = rng.uniform(-3.1, 3.1, (50, 3))  # near ±π: steps cross it
+    wanted = rng.uniform(0.6, 2.2, 50)  # the distal chain's lengths span [0, 2.4]
+    projected = _project_length(arm, d, wanted)
+    np.testing.assert_allclose(
+        _distal_length_by_forward_kinematics(arm, projected), wanted, rtol=0, atol=4e-14 * 4.0
+    )
+    assert np.all((projected[:, [0, 2]] > -PI) & (projected[:, [0, 2]] <= PI))
+    one = _project_length(arm, d, wanted, iterations=1)
+    step = 1e-6
+    gradient = np.stack(
+        [
+            _distal_length_by_forward_kinematics(arm, d + step * e)
+            - _distal_length_by_forward_kinematics(arm, d - step * e)
+            for e in np.eye(3)
+        ],
+        axis=-1,
+    ) / (2 * step)
+    error = _distal_length_by_forward_kinematics(arm, d) - wanted
+    newton = d - (error / np.sum(gradient**2, axis=-1))[:, None] * gradient
+    newton[:, [0, 2]] = wrap_angle(newton[:, [0, 2]])
+    np.testing.assert_allclose(one, newton, atol=1e-7)
+    assert np.any(np.abs(newton[:, 1]) > PI)  # the limited joint's step left (−π, π]
+    # (..., n − 2) batches and a scalar length.
+    batch = _project_length(arm, d.reshape(5, 10, 3), 1.2)
+    assert batch.shape == (5, 10, 3)
+    np.testing.assert_allclose(_distal_length_by_forward_kinematics(arm, batch), 1.2, atol=1e-13)
+
+
+def test_stretching_towards_the_stretched_chain_stops_where_the_length_is_reached():
+    """``_stretch_to``: on the segment from ``d`` to the stretched chain, the first point
+    (to 2⁻³⁰ of the way) whose distal length reaches ``ℓ*``; the stretched chain where even
+    it is shorter."""
+    arm = Arm("RRRR", (1.0, 0.8, 0.7, 0.6))
+    rng = np.random.default_rng(2)
+    d = rng.uniform(-PI, PI, (40, 2))
+    stretched = np.zeros(2)
+    start = _distal_length_by_forward_kinematics(arm, d)
+    wanted = start + rng.uniform(0.0, 1.0, 40) * (2.1 - start)  # ℓ(stretched) = 2.1
+    wanted[:5] = 2.2  # longer than the stretched chain
+    moved = _stretch_to(arm, stretched, d, wanted)
+    share = np.linalg.norm(moved - d, axis=-1) / np.linalg.norm(stretched - d, axis=-1)
+    np.testing.assert_allclose(moved, d + share[:, None] * (stretched - d), atol=1e-12)
+    np.testing.assert_allclose(moved[:5], 0.0, atol=1e-12)
+    reached = _distal_length_by_forward_kinematics(arm, moved[5:])
+    assert np.all(reached >= wanted[5:] - 1e-12)
+    # Along the segment ℓ stays below ℓ* before that share (a scan at 1/400 steps).
+    along = np.linspace(0.0, 1.0, 401)[:, None]
+    lengths = _distal_length_by_forward_kinematics(
+        arm, d[None, 5:] + along[..., None] * (stretched - d[None, 5:])
+    )  # (401, 35)
+    below = lengths < wanted[None, 5:]
+    first_reached = np.argmax(~below, axis=0) / 400  # the scan's first share reaching ℓ*
+    assert np.all(share[5:] <= first_reached + 1e-9)
+    assert np.all(share[5:] > first_reached - 1 / 400 - 1e-9)
+
+
+@pytest.mark.parametrize(("metric", "reduce"), [("yoshikawa", "max"), ("isotropy", "min")])
+def test_with_few_samples_the_points_they_miss_near_the_base_and_rim_are_still_solved(
+    metric, reduce
+):
+    """Near the base and the rim only a thin band of distal lengths reaches a point (eq. 2),
+    which 8 Halton samples miss: the repaired starts (samples moved onto a length that
+    reaches) must still find the optimum, both ways, of a dense scan of q₃ (RRR, the chart's
+    one distal joint, 2·10⁴ steps)."""
+    arm = Arm("RRR", (1.0, 0.8, 0.6))
+    radii = np.array([0.0, 0.01, 0.2, 0.4, 2.3, 2.35, 2.38, 2.399])
+    points = np.stack([radii, np.zeros_like(radii)], axis=-1)
+    found = best_over_self_motion(arm, metric, points, SelfMotionBudget(8, 4, 100), reduce)
+    q3 = np.linspace(-PI, PI, 20001)
+    sign = 1.0 if reduce == "max" else -1.0
+    best = np.full(radii.size, -np.inf)
+    for branch in (1.0, -1.0):
+        values, reachable = chart_values(
+            arm,
+            metric,
+            np.broadcast_to(q3[:, None, None], (q3.size, radii.size, 1)),
+            np.full((q3.size, radii.size), branch),
+            np.broadcast_to(points, (q3.size, radii.size, 2)),
+        )
+        best = np.maximum(best, np.where(reachable, sign * values, -np.inf).max(axis=0))
+    assert np.isfinite(best).all()
+    gap = sign * found.values - best  # ≥ 0 up to the scan's resolution, and small
+    assert np.all(gap > -1e-9) and np.all(gap < 1e-4), gap
+    np.testing.assert_allclose(arm.forward_kinematics(found.q), points, atol=1e-12)
+
+
+def test_a_point_takes_a_better_neighbours_start_whichever_its_index():
+    """``_spread`` on four points of an RRR arm set up by hand: points 1 and 2 start at the
+    worst of their self-motion; point 1's one neighbour is point 0 (the first index), point
+    2's is point 3 (the last) after an empty slot (−1). Each takes its neighbour's
+    configuration, which beats its own, and climbs from it: it ends at least as good as
+    that start on it, and at the best of a dense scan of its self-motion."""
+    arm = Arm("RRR", (1.0, 0.8, 0.6))
+    radii = np.array([1.5, 1.52, 1.54, 1.56])
+    points = np.stack([radii, np.zeros_like(radii)], axis=-1)
+    q3 = np.linspace(-PI, PI, 20001)
+    values, reachable = chart_values(
+        arm, "yoshikawa", np.broadcast_to(q3[:, None, None], (q3.size, 4, 1)),
+        np.ones((q3.size, 4)), np.broadcast_to(points, (q3.size, 4, 2)),
+    )  # fmt: skip
+    values = np.where(reachable, values, np.nan)
+    best, worst = np.nanargmax(values, axis=0), np.nanargmin(values, axis=0)
+    d = q3[np.where([True, False, False, True], best, worst)][:, None]
+    branch = np.ones(4)
+    score = _score(*chart_values(arm, "yoshikawa", d, branch, points), "max")
+    neighbours = np.array([[-1, -1], [0, -1], [-1, 3], [-1, -1]])
+    starts = {1: d[0], 2: d[3]}
+    on_point = {k: chart_values(arm, "yoshikawa", v[None], branch[:1], points[k : k + 1])[0][0]
+                for k, v in starts.items()}  # fmt: skip
+    assert on_point[1] > score[1] + 0.01 and on_point[2] > score[2] + 0.01
+    converged = np.zeros(4, dtype=bool)
+    _spread(arm, "yoshikawa", "max", points, neighbours, 100, score, d, branch, converged)
+    for k in (1, 2):
+        assert score[k] >= on_point[k]
+        assert score[k] == pytest.approx(np.nanmax(values[:, k]), abs=1e-6)
