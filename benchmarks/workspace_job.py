@@ -137,7 +137,7 @@ def phases_of_job(cfg, out: Path) -> tuple[dict[str, float], float]:
         (workspace_task, "manipulability_ellipses", "manipulability_ellipses"),
         (job, "write_parquet", lambda frame, path: f"write_parquet {Path(path).name}"),
         (tables.TableAppender, "_write", f"grid.parquet, a band of rows {WRITER_THREAD}"),
-        (tables.TableAppender, "_close_and_sync", CLOSED),
+        (tables.TableAppender, "_finish", CLOSED),
         (tables.TableAppender, "close", "waiting for the writer thread"),
         (rerun_common, "open_recording", "recording: open_recording"),
         (rerun_common, "log_heatmap", "recording: log_heatmap"),
