@@ -60,6 +60,8 @@ COLUMNS: dict[str, dict[str, str]] = {
         "`joint_grid_binned`",
         "map_budget": "what the method spent (samples, starts, steps)",
         "map_converged": "the share of points whose self-motion ascent converged",
+        "engine": "what ran the self-motion search's ascent: `compiled` (the numba kernel, "
+        "`grid.engine`) or `reference` (NumPy; every other map)",
         "argmin_x": "where the metric is smallest, x",
         "argmin_y": "where the metric is smallest, y",
         "argmin_q{i}": "the configuration there, joint i",

@@ -121,6 +121,8 @@ class WorkspaceResult:
             a radius), where the first joint turns fully; else none.
         low_pose, high_pose: ``(n + 1, 2)`` the joint positions of the arm at ``low`` and
             ``high`` (base, each joint, end effector).
+        engine: what ran the self-motion search's ascent, ``compiled`` or ``reference``
+            (:func:`resolved_grid_engine`); ``reference`` for every other map.
     """
 
     spec: WorkspaceSpec
@@ -143,6 +145,7 @@ class WorkspaceResult:
     boundary: list[np.ndarray]
     low_pose: np.ndarray
     high_pose: np.ndarray
+    engine: str = "reference"
 
 
 def compute(
@@ -160,6 +163,7 @@ def compute(
         spec, spec.grid.resolution, progress=progress, rows_done=rows_done, tally=tally
     )
     joint_samples = None
+    engine = "reference"
     if grid is not None:
         x_axis, y_axis, heat_map = grid.x_axis, grid.y_axis, grid.values
         values = grid.values[grid.reachable]  # (N,)
@@ -173,6 +177,7 @@ def compute(
             # Where the arm turns as a whole the search ran once per radius of the grid.
             where = "per radius" if turns_freely(arm) else "per point"
             method, budget = "self_motion_search", f"{where}: {grid.search.budget.describe()}"
+            engine = resolved_grid_engine(spec, spec.grid.resolution)
     else:
         joint_samples = joint_space_grid(
             arm, metric, spec.grid.joint_resolution, with_isotropy=True
@@ -204,6 +209,7 @@ def compute(
         boundary=reach_boundary(arm),
         low_pose=arm.joint_positions(low.q),
         high_pose=arm.joint_positions(high.q),
+        engine=engine,
     )  # fmt: skip
 
 

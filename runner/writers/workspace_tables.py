@@ -104,7 +104,8 @@ def summary_row(result: WorkspaceResult) -> dict[str, Any]:
     median, the workspace's global indices (:class:`manip.workspace.GlobalIndices`: ``gci``,
     ``area``, ``dexterous_fraction``, ``dexterous_area``), how the workspace was sampled
     (``samples``; ``map_method`` and ``map_budget``, and for a self-motion search
-    ``map_converged``, the share of points whose ascent converged) and the heat map's extent."""
+    ``map_converged``, the share of points whose ascent converged, and ``engine``, what ran the
+    ascent) and the heat map's extent."""
     spec = result.spec
     x_axis, y_axis = result.x_axis, result.y_axis
     indices = result.indices
@@ -127,6 +128,7 @@ def summary_row(result: WorkspaceResult) -> dict[str, Any]:
         "map_method": result.map_method,
         "map_budget": result.map_budget,
         "map_converged": result.map_converged,
+        "engine": result.engine,
         **_extremum_columns("argmin", result.low),
         **_extremum_columns("argmax", result.high),
         "ellipses": len(result.ellipses.centers),

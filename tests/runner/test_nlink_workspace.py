@@ -107,7 +107,7 @@ def test_other_arms_say_their_method_and_joint_resolution_drives_the_joint_grid(
         rr["map_method"] == "closed_form_ik"
         and rr["map_budget"] == "1 IK solution per point (elbow up)"
     )
-    assert np.isnan(rr["map_converged"])
+    assert np.isnan(rr["map_converged"]) and rr["engine"] == "reference"
     rrp = ["arm=rrr", "arm.name=rrp", "arm.joints=RRP", "arm.limits=[null,null,[0.0,0.5]]"]
     coarse = run_job(*rrp, "grid.resolution=21", "grid.joint_resolution=6")[0].iloc[0]
     fine = run_job(*rrp, "grid.resolution=21", "grid.joint_resolution=12")[0].iloc[0]
@@ -167,6 +167,8 @@ def test_grid_engine_compiled_and_reference_give_the_same_job(run_job):
     reference, _ = run_job(*overrides, "grid.engine=reference")
     compiled, _ = run_job(*overrides, "grid.engine=compiled")
     assert compiled.iloc[0]["grid.engine"] == "compiled"
+    # What ran, beside what was asked: the column a sweep over grid.engine=auto is read by.
+    assert (compiled.iloc[0]["engine"], reference.iloc[0]["engine"]) == ("compiled", "reference")
     for column in ("min", "max", "mean", "gci", "map_converged", "objective_value"):
         assert compiled.iloc[0][column] == reference.iloc[0][column], column
 
