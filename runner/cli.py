@@ -41,6 +41,8 @@ from runner.interrupts import (
     Terminated,
     catch_interrupts,
     raise_if_interrupted,
+    raise_received,
+    restore_handlers,
 )
 
 log = logging.getLogger("manip-run")
@@ -73,6 +75,7 @@ class FailedTrial:
 
 @hydra.main(version_base="1.3", config_path=str(CONFIG_DIR), config_name="config")
 def hydra_task(cfg: DictConfig) -> float | FailedTrial | None:
+    raise_received()  # a Ctrl-C that a finaliser swallowed in the job before stops the sweep
     runtime = HydraConfig.get()
     single_run = runtime.mode != RunMode.MULTIRUN
     context = JobContext(
@@ -213,6 +216,7 @@ def run_cli() -> None:
     try:
         with _mode_from_the_command_line(sys.argv[1:]), _interrupts_stay_interrupts():
             hydra_task()
+            raise_received()  # ... and in the last job: the run still ends as interrupted
     except KeyboardInterrupt as interrupt:
         _exit_interrupted(interrupt)
     except SystemExit:
@@ -232,8 +236,7 @@ def run_cli() -> None:
             _exit_naming_failed_jobs()
         raise
     finally:
-        for signum, handler in previous_handlers.items():
-            signal.signal(signum, handler)
+        restore_handlers(previous_handlers)
     _exit_naming_failed_jobs()
 
 

@@ -641,7 +641,7 @@ def test_a_point_takes_a_better_neighbours_start_whichever_its_index():
                 for k, v in starts.items()}  # fmt: skip
     assert on_point[1] > score[1] + 0.01 and on_point[2] > score[2] + 0.01
     converged = np.zeros(4, dtype=bool)
-    _spread(arm, "yoshikawa", "max", points, neighbours, 100, score, d, branch, converged)
+    _spread(arm, "yoshikawa", "max", points, neighbours, 100, score, d, branch, converged, _ascend)
     for k in (1, 2):
         assert score[k] >= on_point[k]
         assert score[k] == pytest.approx(np.nanmax(values[:, k]), abs=1e-6)

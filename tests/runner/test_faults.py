@@ -13,6 +13,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import ClassVar
 
 import pandas as pd
 import pytest
@@ -282,6 +283,55 @@ def test_an_error_after_a_signal_is_reported_as_the_interrupt(monkeypatch, signu
     monkeypatch.setattr(interrupts, "RECEIVED_SIGNALS", [])
     with cli._interrupts_stay_interrupts(), pytest.raises(SystemExit):
         utils.run_and_report(omegaconf_cut_short)  # no signal: Hydra's own report, status 1
+
+
+class _SwallowsAnInterrupt:
+    """Sends this process ``signum`` from its finaliser. The handler's interrupt is raised
+    inside ``__del__`` (``signal.raise_signal`` runs the handler before it returns), where
+    Python drops it, as a signal landing in rerun's ``RecordingStream.__del__`` did in CI."""
+
+    raised: ClassVar[list[type]] = []
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+
+    def __del__(self) -> None:
+        try:
+            signal.raise_signal(self.signum)
+        except BaseException as interrupt:
+            _SwallowsAnInterrupt.raised.append(type(interrupt))
+            raise  # into Python's "Exception ignored in ..."
+
+
+@pytest.mark.parametrize(("signum", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_an_interrupt_that_a_finaliser_swallowed_still_stops_the_sweep(
+    monkeypatch, tmp_path, capfd, signum, status
+):
+    monkeypatch.setattr(_SwallowsAnInterrupt, "raised", [])
+    run_the_job = cli.execute
+
+    def run_then_collect(cfg, context):
+        summary = run_the_job(cfg, context)
+        _SwallowsAnInterrupt(signum)  # collected at once: its interrupt never reaches Hydra
+        return summary
+
+    monkeypatch.setattr(cli, "execute", run_then_collect)
+    sweep = tmp_path / "sweep"
+    monkeypatch.setattr(sys, "argv", [
+        "manip-run", "-m", "task=workspace", "grid.resolution=5", "grid.ellipse_resolution=2",
+        "seed=0,1,2", f"hydra.sweep.dir={sweep}",
+    ])  # fmt: skip
+    with pytest.raises(SystemExit) as exited:
+        cli.run_cli()
+    interrupt = Terminated if signum == signal.SIGTERM else KeyboardInterrupt
+    assert _SwallowsAnInterrupt.raised == [interrupt]
+    assert exited.value.code == status
+    stderr = capfd.readouterr().err
+    assert "Exception ignored" not in stderr and "Traceback" not in stderr, stderr
+    assert len(list(sweep.glob("*/summary.parquet"))) == 1  # the next job never started
+    assert interrupts.RECEIVED_SIGNALS == []  # forgotten once the run is over
+    assert signal.getsignal(signal.SIGINT) is not interrupts._raise_interrupt
+    assert sys.unraisablehook is not interrupts._unraisable
 
 
 # ------------------------------------------------------------------ Optuna studies
