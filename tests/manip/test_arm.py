@@ -726,3 +726,158 @@ def test_rp_ik_with_link_offsets_reaches_on_both_branches(elbow):
     q, reachable = arm.inverse_kinematics(x, elbow=elbow)
     assert reachable.all()
     np.testing.assert_allclose(arm.forward_kinematics(q), x, atol=1e-12)
+
+
+def _cos_range(low, high):
+    """min and max of cos over [low, high], from where its extrema lie (2πk and π + 2πk)."""
+    ends = np.cos([low, high])
+    has_zero = np.floor(high / (2 * PI)) >= np.ceil(low / (2 * PI))
+    has_pi = np.floor((high - PI) / (2 * PI)) >= np.ceil((low - PI) / (2 * PI))
+    return (-1.0 if has_pi else ends.min()), (1.0 if has_zero else ends.max())
+
+
+def _two_link_radii(a, b, low, high):
+    """The range of |a + b e^{iθ}| for θ in [low, high] (law of cosines)."""
+    lowest, highest = _cos_range(low, high)
+    return np.sqrt(a * a + b * b + 2 * a * b * lowest), np.sqrt(a * a + b * b + 2 * a * b * highest)
+
+
+def _chain_radii_free_middle(a1, a2, a3, low3, high3):
+    """RRR with q₂ free: |a₁ + e^{iq₂} ρ| over q₂ spans [|a₁ − ρ|, a₁ + ρ] for each
+    ρ = |a₂ + a₃ e^{iq₃}| in its range [ρ₋, ρ₊]."""
+    rho_low, rho_high = _two_link_radii(a2, a3, low3, high3)
+    inner = 0.0 if rho_low <= a1 <= rho_high else min(abs(a1 - rho_low), abs(a1 - rho_high))
+    return inner, a1 + rho_high
+
+
+RADIAL_CLOSED_FORMS = [
+    # RR relative: only q₂'s interval matters (0 excluded, then included; π near, then inside).
+    (Arm("RR", (1.0, 0.7), limits=((-1.0, 1.0), (0.5, 2.0))), _two_link_radii(1.0, 0.7, 0.5, 2.0)),
+    (Arm("RR", (1.0, 0.7), limits=((-PI, PI), (-2.5, 2.9))), _two_link_radii(1.0, 0.7, -2.5, 2.9)),
+    (Arm("RR", (0.6, 1.1), limits=((0.2, 0.9), (-PI, -1.2))), _two_link_radii(0.6, 1.1, -PI, -1.2)),
+    # RR absolute: the relative angle q₂ − q₁ spans [l₂ − u₁, u₂ − l₁].
+    (Arm("RR", (1.0, 0.7), limits=((-1.0, 1.0), (0.5, 2.0)), angle_convention="absolute"),
+     _two_link_radii(1.0, 0.7, -0.5, 3.0)),
+    (Arm("RR", (1.0, 0.7), limits=((0.1, 0.4), (1.0, 1.6)), angle_convention="absolute"),
+     _two_link_radii(1.0, 0.7, 0.6, 1.5)),
+    # RP: |a₁ + a₂ + d| over d's interval (through 0, then not).
+    (Arm("RP", (0.3, 0.2), limits=((-PI, PI), (-1.0, 0.4))), (0.0, 0.9)),
+    (Arm("RP", (0.3, 0.2), limits=((-1.0, 1.0), (0.1, 1.4))), (0.6, 1.9)),
+    # RRR with q₂ free and q₃ away from 0: the outer radius is searched, not the stretched chain.
+    (Arm("RRR", (2.0, 0.8, 0.6), limits=((-PI, PI), (-PI, PI), (0.4, 2.2))),
+     _chain_radii_free_middle(2.0, 0.8, 0.6, 0.4, 2.2)),
+    (Arm("RRR", (0.3, 0.8, 0.6), limits=((-1.0, 1.0), (-PI, PI), (0.4, 2.2))),
+     _chain_radii_free_middle(0.3, 0.8, 0.6, 0.4, 2.2)),
+    (Arm("RRR", (1.0, 0.8, 0.6), limits=((-PI, PI), (-PI, PI), (-2.2, -0.4))),
+     _chain_radii_free_middle(1.0, 0.8, 0.6, -2.2, -0.4)),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("arm", "expected"), RADIAL_CLOSED_FORMS, ids=lambda v: getattr(v, "joints", None) or ""
+)
+def test_radial_range_with_limits_meets_the_closed_forms_to_its_tolerance(arm, expected):
+    """The bounds are on the safe side (inner ≤ the smallest |x|, outer ≥ the largest) and
+    within the stated tolerance (10⁻¹⁰ of the chain's length, here ≤ 2) of the closed forms."""
+    inner, outer = arm.radial_range
+    low, high = expected
+    assert low - 3e-10 <= inner <= low + 1e-12
+    assert high - 1e-12 <= outer <= high + 3e-10
+
+
+def _corners(centre, generators):
+    """Every c + G ε with ε ∈ {±1}ⁿ: (K, 2ⁿ, 2)."""
+    n = generators.shape[-1]
+    signs = np.array(np.meshgrid(*[[-1.0, 1.0]] * n, indexing="ij")).reshape(n, -1)
+    return centre[:, None, :] + np.swapaxes(generators @ signs, -1, -2)
+
+
+def _zonotopes(rng):
+    """Random planar zonotopes of 1 – 4 generators, with zero, parallel, anti-parallel and
+    lower-half-plane generators among them."""
+    cases = []
+    for n in (1, 2, 3, 4):
+        centre = rng.normal(size=(6, 2))
+        generators = rng.normal(size=(6, 2, n))
+        if n >= 2:
+            generators[1, :, 1] = 0.0  # a zero generator
+            generators[2, :, 1] = -2.5 * generators[2, :, 0]  # anti-parallel: a flat pair
+            generators[3, :, 1] = (1.0, 0.0)  # on the x axis
+            generators[3, :, 0] = (-1.0, 0.0)  # on the negative x axis (turned up)
+        cases.append((centre, generators))
+    return cases
+
+
+def test_zonotope_vertices_are_its_corners_in_counter_clockwise_order_with_its_area():
+    """Each vertex is a corner c + G ε; every corner lies on the left of (or on) every edge,
+    so the polygon is the hull, turning counter-clockwise; its area is Σᵢ<ⱼ 4 |gᵢ × gⱼ|
+    (the zonotope's parallelograms)."""
+    from manip.arm import _zonotope_vertices
+
+    for centre, generators in _zonotopes(np.random.default_rng(3)):
+        n = generators.shape[-1]
+        vertices = _zonotope_vertices(centre, generators)
+        assert vertices.shape == (len(centre), 2 * n, 2)
+        corners = _corners(centre, generators)
+        gaps = np.linalg.norm(vertices[:, :, None] - corners[:, None], axis=-1).min(axis=-1)
+        assert gaps.max() < 1e-12
+        edge = np.roll(vertices, -1, axis=-2) - vertices  # (K, m, 2)
+        to_corner = corners[:, None] - vertices[:, :, None]  # (K, m, 2ⁿ, 2)
+        cross = edge[..., None, 0] * to_corner[..., 1] - edge[..., None, 1] * to_corner[..., 0]
+        assert cross.min() > -1e-9
+        following = np.roll(vertices, -1, axis=-2)
+        area = 0.5 * np.sum(vertices[..., 0] * following[..., 1]
+                            - vertices[..., 1] * following[..., 0], axis=-1)  # fmt: skip
+        g = generators
+        pairs = np.abs(g[:, 0, :, None] * g[:, 1, None, :] - g[:, 1, :, None] * g[:, 0, None, :])
+        np.testing.assert_allclose(area, 2.0 * pairs.sum(axis=(-1, -2)), atol=1e-12)
+
+
+def _distance_to_segments(vertices):
+    """Brute force: the nearest of 2001 points along each edge of the closed polygons, then of
+    2001 over the two steps about it (a resolution of 10⁻⁶ of the edge)."""
+    following = np.roll(vertices, -1, axis=-2)
+    edge = (following - vertices)[..., None, :]
+    t = np.linspace(0.0, 1.0, 2001)
+    coarse = np.linalg.norm(vertices[..., None, :] + t[:, None] * edge, axis=-1)
+    best = t[np.argmin(coarse, axis=-1)][..., None]  # (K, m, 1)
+    fine = np.clip(best + np.linspace(-1e-3, 1e-3, 2001), 0.0, 1.0)[..., None]
+    return np.linalg.norm(vertices[..., None, :] + fine * edge, axis=-1).min(axis=(-1, -2))
+
+
+def _origin_inside(vertices):
+    """Ray casting along +x: an odd number of edges crossed (an independent inside test)."""
+    following = np.roll(vertices, -1, axis=-2)
+    y0, y1 = vertices[..., 1], following[..., 1]
+    straddles = (y0 > 0) != (y1 > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_cross = vertices[..., 0] + (0.0 - y0) * (following[..., 0] - vertices[..., 0]) / (y1 - y0)
+    return np.sum(straddles & (x_cross > 0), axis=-1) % 2 == 1
+
+
+def test_distance_to_polygon_is_the_nearest_edge_point_outside_and_zero_inside():
+    """Against brute force over the edges and a ray-casting inside test, for zonotopes about
+    the origin and away from it, flat ones (a segment whose line passes through the origin:
+    outside, at its distance) and the origin on an edge or a vertex."""
+    from manip.arm import _distance_to_polygon, _zonotope_vertices
+
+    rng = np.random.default_rng(5)
+    for centre, generators in _zonotopes(rng):
+        for shift in (0.0, 0.4, 1.5, 4.0):
+            vertices = _zonotope_vertices(centre * shift, generators)
+            distance = _distance_to_polygon(vertices)
+            inside = _origin_inside(vertices)
+            brute = _distance_to_segments(vertices)
+            assert np.all(distance[~inside] <= brute[~inside] + 1e-12)
+            np.testing.assert_allclose(distance[~inside], brute[~inside], rtol=0, atol=1e-9)
+            assert np.all(distance[inside] == 0.0)
+    # Counter-clockwise and clockwise squares about and beside the origin.
+    square = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+    polygons = np.stack([square, square[::-1], square + (3.0, 0.5), square[::-1] + (0.5, -4.0),
+                         square + (1.0, 0.0), square + (1.0, 1.0)])  # fmt: skip
+    np.testing.assert_allclose(_distance_to_polygon(polygons), [0, 0, 2, 3, 0, 0], atol=1e-15)
+    # A flat polygon on the x axis, from x = 1 to 3: outside, 1 away; one through the origin: 0.
+    flat = np.array([[[1.0, 0.0], [3.0, 0.0], [3.0, 0.0], [1.0, 0.0]],
+                     [[-1.0, 0.0], [2.0, 0.0], [2.0, 0.0], [-1.0, 0.0]],
+                     [[1.0, 2.0], [2.0, 4.0], [2.0, 4.0], [1.0, 2.0]]])  # fmt: skip
+    np.testing.assert_allclose(_distance_to_polygon(flat), [1.0, 0.0, np.sqrt(5.0)], atol=1e-15)
