@@ -873,8 +873,9 @@ def test_distance_to_polygon_is_the_nearest_edge_point_outside_and_zero_inside()
             assert np.all(distance[inside] == 0.0)
     # Counter-clockwise and clockwise squares about and beside the origin.
     square = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
-    polygons = np.stack([square, square[::-1], square + (3.0, 0.5), square[::-1] + (0.5, -4.0),
-                         square + (1.0, 0.0), square + (1.0, 1.0)])  # fmt: skip
+    offsets = np.array([[0.0, 0.0], [0.0, 0.0], [3.0, 0.5], [0.5, -4.0], [1.0, 0.0], [1.0, 1.0]])
+    turns = [square, square[::-1]] * 3
+    polygons = np.stack(turns) + offsets[:, None, :]
     np.testing.assert_allclose(_distance_to_polygon(polygons), [0, 0, 2, 3, 0, 0], atol=1e-15)
     # A flat polygon on the x axis, from x = 1 to 3: outside, 1 away; one through the origin: 0.
     flat = np.array([[[1.0, 0.0], [3.0, 0.0], [3.0, 0.0], [1.0, 0.0]],
