@@ -763,6 +763,12 @@ RADIAL_CLOSED_FORMS = [
     # RP: |a₁ + a₂ + d| over d's interval (through 0, then not).
     (Arm("RP", (0.3, 0.2), limits=((-PI, PI), (-1.0, 0.4))), (0.0, 0.9)),
     (Arm("RP", (0.3, 0.2), limits=((-1.0, 1.0), (0.1, 1.4))), (0.6, 1.9)),
+    (Arm("RP", (0.3, 0.2), limits=((-PI, PI), (-1.4, -0.7))), (0.2, 0.9)),  # not the longest
+    # RPR: |s + a₃ e^{iq₃}| with s = a₁ + a₂ + d in [1, 1.5]; it grows with s (s > a₃).
+    (Arm("RPR", (0.6, 0.2, 0.4), limits=((-PI, PI), (0.2, 0.7), (0.4, 2.2))),
+     (_two_link_radii(1.0, 0.4, 0.4, 2.2)[0], _two_link_radii(1.5, 0.4, 0.4, 2.2)[1])),
+    (Arm("RPR", (0.6, 0.2, 0.4), limits=((-PI, PI), (0.2, 0.7), (-1.0, 1.5))),
+     (_two_link_radii(1.0, 0.4, -1.0, 1.5)[0], 1.9)),  # the largest inside the box (q₃ = 0)
     # RRR with q₂ free and q₃ away from 0: the outer radius is searched, not the stretched chain.
     (Arm("RRR", (2.0, 0.8, 0.6), limits=((-PI, PI), (-PI, PI), (0.4, 2.2))),
      _chain_radii_free_middle(2.0, 0.8, 0.6, 0.4, 2.2)),
@@ -877,6 +883,19 @@ def test_distance_to_polygon_is_the_nearest_edge_point_outside_and_zero_inside()
     turns = [square, square[::-1]] * 3
     polygons = np.stack(turns) + offsets[:, None, :]
     np.testing.assert_allclose(_distance_to_polygon(polygons), [0, 0, 2, 3, 0, 0], atol=1e-15)
+    # One batch: a small square about the origin beside large ones (each polygon's own area and
+    # perimeter decide), a clockwise one with a repeated vertex about the origin, and a square
+    # with edges shorter than 1 beside it (its nearest point inside an edge, not a vertex).
+    tiny, small = 1e-6 * square, 0.25 * square + (0.45, 0.0)
+    repeated = np.array([[-1.0, 1.0], [1.0, 1.0], [1.0, 1.0], [1.0, -1.0], [-1.0, -1.0]])
+    batch = np.stack([np.concatenate([p, p[-1:]]) for p in (tiny, 20 * square + (30, 0), small)]
+                     + [repeated])  # fmt: skip
+    np.testing.assert_allclose(_distance_to_polygon(batch), [0.0, 10.0, 0.2, 0.0], atol=1e-15)
+    # A generator (−0.5, 1) (turned only when its y is negative or 0 with x negative).
+    vertices = _zonotope_vertices(np.zeros((1, 2)), np.array([[[1.0, -0.5], [0.0, 1.0]]]))
+    # From c − g₁ − g₂ = (−0.5, −1): + 2 g₁, + 2 g₂, − 2 g₁, − 2 g₂ (g₁ = (1, 0) first by angle).
+    corners = np.array([[1.5, -1.0], [0.5, 1.0], [-1.5, 1.0], [-0.5, -1.0]])
+    np.testing.assert_allclose(vertices[0], corners, atol=1e-15)
     # A flat polygon on the x axis, from x = 1 to 3: outside, 1 away; one through the origin: 0.
     flat = np.array([[[1.0, 0.0], [3.0, 0.0], [3.0, 0.0], [1.0, 0.0]],
                      [[-1.0, 0.0], [2.0, 0.0], [2.0, 0.0], [-1.0, 0.0]],
