@@ -80,16 +80,6 @@ def remove_temporaries(directory: Path, names: tuple[str, ...]) -> list[Path]:
     return removed
 
 
-def _arrow_table(table: pd.DataFrame | Mapping[str, np.ndarray] | pa.Table):
-    import pyarrow as pa
-
-    if isinstance(table, pa.Table):
-        return table
-    if isinstance(table, Mapping):
-        return pa.table(dict(table))
-    return pa.Table.from_pandas(table, preserve_index=False)
-
-
 def _encoding(schema) -> dict[str, Any]:
     """Dictionary encoding and min/max statistics only for integer, boolean and string columns.
 
@@ -111,10 +101,16 @@ def _encoding(schema) -> dict[str, Any]:
     return {"use_dictionary": repeated or False, "write_statistics": repeated or False}
 
 
-def arrow_table(table: pd.DataFrame | Mapping[str, np.ndarray]) -> pa.Table:
-    """``table`` (a frame, or equal-length columns by name) as the arrow table
-    :func:`write_parquet` writes."""
-    return _arrow_table(table)
+def arrow_table(table: pd.DataFrame | Mapping[str, np.ndarray] | pa.Table) -> pa.Table:
+    """``table`` (a frame, equal-length columns by name, or already an arrow table) as the
+    arrow table :func:`write_parquet` writes."""
+    import pyarrow as pa
+
+    if isinstance(table, pa.Table):
+        return table
+    if isinstance(table, Mapping):
+        return pa.table(dict(table))
+    return pa.Table.from_pandas(table, preserve_index=False)
 
 
 def write_parquet(table: pd.DataFrame | Mapping[str, np.ndarray] | pa.Table, path: Path) -> None:
@@ -122,7 +118,7 @@ def write_parquet(table: pd.DataFrame | Mapping[str, np.ndarray] | pa.Table, pat
     ``path`` atomically."""
     import pyarrow.parquet as pq
 
-    arrow = _arrow_table(table)
+    arrow = arrow_table(table)
     with atomic_output(path) as temporary:
         pq.write_table(arrow, temporary, **_encoding(arrow.schema))
 
@@ -158,7 +154,7 @@ class TableAppender:
         import pyarrow.parquet as pq
 
         try:
-            arrow = _arrow_table(columns())
+            arrow = arrow_table(columns())
             if self._writer is None:
                 self._writer = pq.ParquetWriter(self._path, arrow.schema, **_encoding(arrow.schema))
             self._writer.write_table(arrow)
