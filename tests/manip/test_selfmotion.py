@@ -5,7 +5,11 @@ the chart gives, then :meth:`Arm.jacobian` at it and numpy's SVD, and central fi
 differences of that.
 """
 
+import os
+import subprocess
+import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -976,6 +980,23 @@ def _distal_length_by_hand(lengths, d):
     return np.abs(np.sum(np.asarray(lengths[1:]) * np.exp(1j * phases), axis=-1))
 
 
+def _repair_restated(arm, samples, point, wanted):
+    """The repair's candidates for one point by its docstring: the 32 samples nearest in length
+    to ℓ* (a full table of distances, not the code's window), each stretched towards the
+    stretched chain first if shorter, put on ℓ*, on both branches; with their isotropy."""
+    sample_lengths = _distal_length_by_hand(arm.lengths, samples)
+    nearest = np.argsort(np.abs(sample_lengths - wanted), kind="stable")[:32]
+    moved = samples[nearest].copy()
+    short = sample_lengths[nearest] < wanted
+    moved[short] = _stretch_to(arm, samples[0], moved[short], np.full(short.sum(), wanted))
+    moved = _project_length(arm, moved, wanted)
+    candidates = np.repeat(moved, 2, axis=0)
+    signs = np.tile([1.0, -1.0], 32)
+    score = _score(*chart_values(arm, "isotropy", candidates, signs,
+                                 np.broadcast_to(point, (64, 2))), "max")  # fmt: skip
+    return candidates, signs, score
+
+
 @pytest.mark.parametrize("lengths", [(1.0, 1.2, 0.5, 0.4), (1.0, 0.7, 0.9, 0.5)])
 def test_the_repair_moves_the_samples_nearest_in_length_onto_the_middle_of_the_reaching_band(
     lengths,
@@ -1004,17 +1025,8 @@ def test_the_repair_moves_the_samples_nearest_in_length_onto_the_middle_of_the_r
             best_branch)  # fmt: skip
     on_band = _distal_length_by_hand(lengths, best_d)
     np.testing.assert_allclose(on_band, np.broadcast_to(wanted, on_band.shape), rtol=0, atol=1e-9)
-    sample_lengths = _distal_length_by_hand(lengths, samples)
     for k in range(count):
-        nearest = np.argsort(np.abs(sample_lengths - wanted[k]), kind="stable")[:32]
-        moved = samples[nearest].copy()
-        short = sample_lengths[nearest] < wanted[k]
-        moved[short] = _stretch_to(arm, samples[0], moved[short], np.full(short.sum(), wanted[k]))
-        moved = _project_length(arm, moved, wanted[k])
-        candidates = np.repeat(moved, 2, axis=0)
-        signs = np.tile([1.0, -1.0], 32)
-        score = _score(*chart_values(arm, "isotropy", candidates, signs,
-                                     np.broadcast_to(points[k], (64, 2))), "max")  # fmt: skip
+        candidates, signs, score = _repair_restated(arm, samples, points[k], wanted[k])
         top = np.argsort(-score, kind="stable")[:starts]
         np.testing.assert_allclose(best_score[:, k], score[top], rtol=0, atol=1e-12)
         np.testing.assert_allclose(best_d[:, k], candidates[top], rtol=0, atol=1e-9)
@@ -1279,3 +1291,121 @@ def test_the_score_is_the_metric_or_its_negative_and_minus_infinity_where_unreac
     values, reachable = np.array([0.5, -2.0, 3.0]), np.array([True, False, True])
     np.testing.assert_array_equal(_score(values, reachable, "max"), [0.5, -np.inf, 3.0])
     np.testing.assert_array_equal(_score(values, reachable, "min"), [-0.5, -np.inf, -3.0])
+
+
+# ------------------------- issue 25: the ascent's BFGS law, and the repair on any NumPy dispatch
+@pytest.mark.parametrize(
+    ("lengths", "metric", "reduce"),
+    [
+        ((1.0, 0.7, 0.9, 0.5), "isotropy", "max"),
+        ((1.0, 1.2, 0.5, 0.4), "condition", "min"),
+        ((0.8, 0.6, 0.6, 0.5, 0.4), "yoshikawa", "max"),
+    ],
+)
+def test_every_bfgs_update_satisfies_the_secant_equation_down_to_the_smallest_steps(
+    lengths, metric, reduce, monkeypatch
+):
+    """After a taken step with ``sᵀy > 0`` the inverse-Hessian estimate satisfies the secant
+    equation ``H₊ y = s`` (Nocedal & Wright 2006, §6.1: eq. 6.17 is built to), with ``s`` the
+    step of the distal joints and ``y = ∇f(d) − ∇f(d + s)`` (BFGS on −f), at every such step
+    down to the converged length 10⁻⁷, not only at long ones. Read from outside: the iterate
+    after j steps is ``_ascend`` run for j steps (it is deterministic), ``∇f`` is the chart's at
+    it, and ``H`` is the matrix that the ascent multiplies with that gradient to get its next
+    direction (recorded from ``_matrix_vector``). One row per run, six points; kills the floor
+    written ``10⁻¹² / |s| · |y|``, which leaves H stale below steps of ~10⁻⁶ (residual 4 %)."""
+    arm = Arm("R" * len(lengths), lengths)
+    rng = np.random.default_rng(61)
+    points = arm.forward_kinematics(rng.uniform(-PI, PI, (6, arm.dof)))
+    calls = []
+    product = selfmotion._matrix_vector
+
+    def recorded(matrices, vectors):
+        if vectors.shape[0]:  # not an update of no rows
+            calls.append((matrices[0].copy(), vectors[0].copy()))
+        return product(matrices, vectors)
+
+    steps, checked, smallest = 30, 0, np.inf
+    for point in points:
+        target, branch = point[None], np.ones(1)
+        samples = distal_samples(arm, 16)
+        scores = _score(*chart_values(arm, metric, samples, np.ones(16), target), reduce)
+        start = samples[np.argmax(scores)][None]  # the best sample: reachable
+        start_score = scores[np.argmax(scores)][None]
+        iterates = [start]
+        for j in range(1, steps + 1):
+            iterates.append(_ascend(arm, metric, reduce, start_score, start, branch, target, j)[1])
+        gradients = [chart_gradient(arm, metric, d, branch, target, reduce)[2][0] for d in iterates]
+        calls.clear()
+        monkeypatch.setattr(selfmotion, "_matrix_vector", recorded)
+        _ascend(arm, metric, reduce, start_score, start, branch, target, steps)
+        monkeypatch.setattr(selfmotion, "_matrix_vector", product)
+        # H_j: the matrix of the first call at iteration j, whose vector is ∇f(d_j).
+        matrices, position = [], 0
+        for j in range(steps):
+            while position < len(calls) and not np.array_equal(calls[position][1], gradients[j]):
+                position += 1
+            if position == len(calls):
+                break  # converged: no direction asked any more
+            matrices.append(calls[position][0])
+            position += 1
+        for j in range(len(matrices) - 1):
+            s = iterates[j + 1][0] - iterates[j][0]
+            y = gradients[j] - gradients[j + 1]
+            if not np.any(s) or s @ y <= 1e-6 * np.linalg.norm(s) * np.linalg.norm(y):
+                continue  # refused (no step), or too little curvature to update
+            np.testing.assert_allclose(
+                matrices[j + 1] @ y, s, rtol=0, atol=1e-6 * np.linalg.norm(s)
+            )
+            checked += 1
+            smallest = min(smallest, float(np.linalg.norm(s)))
+    assert checked >= 30 and smallest < 1e-6
+
+
+@pytest.mark.parametrize("lengths", [(1.0, 1.2, 0.5, 0.4), (1.0, 0.7, 0.9, 0.5)])
+def test_with_a_start_for_every_candidate_the_repair_starts_from_exactly_the_32_nearest(lengths):
+    """With as many starts as the repair has candidates (2 R = 64), every candidate is a start,
+    so their scores are those of the 32 samples nearest in length to ℓ*, each on both branches
+    (the restatement above), as a set. Where NumPy's selection does not rank them all, this is
+    what tells the 32nd nearest from another (at 10 – 15 % of radii; see the next test)."""
+    arm = Arm("R" * len(lengths), lengths)
+    dims, reach, a1 = arm.dof - 2, float(np.sum(lengths)), lengths[0]
+    distal = np.asarray(lengths[1:])
+    shortest, longest = max(0.0, 2 * distal.max() - distal.sum()), float(distal.sum())
+    radii = np.concatenate([[0.0, 0.3, 1.7, reach - 0.05], np.linspace(0.7, 1.05, 15)])
+    points = radii[:, None] * np.stack([np.cos(radii + 0.4), np.sin(radii + 0.4)], axis=-1)
+    wanted = 0.5 * (np.maximum(np.abs(radii - a1), shortest) + np.minimum(radii + a1, longest))
+    samples = np.concatenate([np.zeros((1, dims)), distal_samples(arm, 199)])
+    starts, count = 64, radii.size
+    best_score = np.full((starts, count), -np.inf)
+    best_d, best_branch = np.zeros((starts, count, dims)), np.ones((starts, count))
+    _repair(arm, "isotropy", points, samples, "max", np.arange(count), best_score, best_d,
+            best_branch)  # fmt: skip
+    for k in range(count):
+        score = _repair_restated(arm, samples, points[k], wanted[k])[2]
+        np.testing.assert_allclose(np.sort(best_score[:, k]), np.sort(score), rtol=0, atol=1e-12)
+
+
+def _numpy_dispatches_x86_v3() -> bool:
+    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+
+    return "X86_V3" in __cpu_dispatch__ and bool(__cpu_features__.get("X86_V3"))
+
+
+@pytest.mark.skipif(not _numpy_dispatches_x86_v3(), reason="NumPy dispatches no X86_V3 here")
+def test_the_repair_finds_the_32_nearest_under_numpy_s_portable_selection_too():
+    """On an AVX2 machine NumPy's ``argpartition`` of at most 256 values is a full sort
+    (x86-simd-sort), so a selection one place short of the 32 nearest still finds them;
+    elsewhere (an ARM machine, an older x86) it is introselect, which orders only the kth. The
+    test above, run again in a process with NumPy's X86_V3 dispatch disabled, after checking
+    that the selection there is introselect."""
+    env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": "X86_V3"}
+    probe = ("import numpy as np; x = np.abs(np.linspace(0.0, 1.0, 64) - 0.5); "
+             "p = np.argpartition(x, 30); assert x[p[31]] != np.sort(x)[31]")  # fmt: skip
+    subprocess.run([sys.executable, "-c", probe], env=env, check=True)
+    test = "test_with_a_start_for_every_candidate_the_repair_starts_from_exactly_the_32_nearest"
+    node = f"{__file__}::{test}"
+    result = subprocess.run(
+        [sys.executable, "-m", "pytest", "-n0", "-p", "no:cacheprovider", "--no-header", node],
+        env=env, capture_output=True, text=True, cwd=Path(__file__).parents[2],
+    )  # fmt: skip
+    assert result.returncode == 0, result.stdout[-3000:]
