@@ -12,6 +12,7 @@ changes nothing: a notebook keeps its BLAS threads.
 
 from __future__ import annotations
 
+import gc
 import os
 from collections.abc import MutableMapping
 
@@ -42,10 +43,41 @@ def quiet_console(environ: MutableMapping[str, str] = os.environ, *, terminal: b
         logging.getLogger(name).setLevel(logging.WARNING)
 
 
+#: Whether :func:`hold_collection` holds the collector until :func:`release_collection`.
+_collection_held = False
+
+
+def hold_collection() -> None:
+    """Hold Python's cyclic garbage collector while the command imports what a job needs and
+    composes its config, until :func:`release_collection`.
+
+    Those imports (Hydra, pandas, pyarrow, rerun) leave about 200 000 objects that live as long
+    as the process, and every full collection walks all of them again: a third of a small
+    job's start (``benchmarks/README.md``, start-up). Collection is only held, never lost:
+    what the imports leave as garbage (about 15 000 objects, 2.5 MB) is kept.
+    """
+    global _collection_held
+    if gc.isenabled():
+        gc.disable()
+        _collection_held = True
+
+
+def release_collection() -> None:
+    """Everything alive now out of the collector's sight for good (``gc.freeze``: the imported
+    libraries), and the collector on again for what the job creates. Does nothing unless
+    :func:`hold_collection` held it: the Python API and a notebook keep theirs as they are."""
+    global _collection_held
+    if _collection_held:
+        _collection_held = False
+        gc.freeze()
+        gc.enable()
+
+
 def main() -> None:
     """Console entry point of ``manip-run``."""
     import sys
 
+    hold_collection()
     pin_blas_threads()
     quiet_console(terminal=sys.stderr.isatty())
     from runner.help import wants_help

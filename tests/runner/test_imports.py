@@ -69,6 +69,39 @@ def test_manip_run_runs_numpy_on_one_blas_thread_and_a_notebook_keeps_its_own(tm
     assert (tmp_path / "summary.parquet").exists()
 
 
+@pytest.mark.slow
+def test_manip_run_holds_the_collector_for_its_imports_and_a_notebook_keeps_its_own(tmp_path):
+    """manip-run freezes what it imported before the job (``gc.freeze``) and runs the job with
+    the collector on; ``runner.run`` from Python leaves the collector as it was."""
+    state = "import gc; print(gc.isenabled(), gc.get_freeze_count())"
+    cli = python(
+        "import sys\n"
+        f"sys.argv = ['manip-run', 'grid.resolution=5', 'hydra.run.dir={tmp_path / 'cli'}']\n"
+        "import runner.app\nrunner.app.main()\n" + state
+    )
+    enabled, frozen = cli.split()
+    assert enabled == "True" and int(frozen) > 100_000  # pandas, pyarrow, rerun, Hydra
+    notebook_dir = str(tmp_path / "nb")
+    notebook = python(
+        f"import runner; runner.run(['grid.resolution=5'], {notebook_dir!r})\n" + state
+    )
+    assert notebook == "True 0"
+    assert (tmp_path / "cli" / "summary.parquet").exists()
+    assert (tmp_path / "nb" / "summary.parquet").exists()
+
+
+def test_holding_the_collector_leaves_one_the_user_turned_off_alone():
+    code = (
+        "import gc, runner.app as app\n"
+        "gc.disable(); app.hold_collection(); app.release_collection()\n"
+        "print(gc.isenabled(), gc.get_freeze_count())\n"
+        "gc.enable(); app.hold_collection(); held = gc.isenabled(); app.release_collection()\n"
+        "print(held, gc.isenabled(), gc.get_freeze_count() > 0)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.stdout.split("\n")[:2] == ["False 0", "False True True"], done.stderr
+
+
 def _runner_imports() -> dict[str, set[str]]:
     """Module -> the modules of ``runner`` it imports, at module level or in a function."""
     import ast
