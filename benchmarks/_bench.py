@@ -164,10 +164,14 @@ def run_whole_job(cfg, out: Path):
     ``runner.build.build`` and ``runner.job.run_job`` are looked up when called, so that the
     phase timers patched over them see this call.
     """
+    import gc
+
     import runner.build
     import runner.job
     from runner.context import JobContext
 
+    if gc.get_freeze_count() == 0:  # what manip-run's imports left, frozen as it does
+        gc.freeze()  # (runner.app.release_collection)
     return runner.job.run_job(runner.build.build(cfg), JobContext(out))
 
 
