@@ -980,6 +980,24 @@ def _distal_length_by_hand(lengths, d):
     return np.abs(np.sum(np.asarray(lengths[1:]) * np.exp(1j * phases), axis=-1))
 
 
+def _repaired_from_no_start(lengths, radii, bearing, sample_count, starts):
+    """``_repair`` of points at ``radii`` and ``bearing`` on RR…R of ``lengths`` with no start
+    from the samples (all −∞): the arm, the points, ℓ* of each (the middle of the reaching
+    band), the samples (the stretched chain first) and the starts ``(score, d, branch)``."""
+    arm = Arm("R" * len(lengths), lengths)
+    dims, a1 = arm.dof - 2, lengths[0]
+    distal = np.asarray(lengths[1:])
+    shortest, longest = max(0.0, 2 * distal.max() - distal.sum()), float(distal.sum())
+    points = radii[:, None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=-1)
+    wanted = 0.5 * (np.maximum(np.abs(radii - a1), shortest) + np.minimum(radii + a1, longest))
+    samples = np.concatenate([np.zeros((1, dims)), distal_samples(arm, sample_count - 1)])
+    best_score = np.full((starts, radii.size), -np.inf)
+    best_d, best_branch = np.zeros((starts, radii.size, dims)), np.ones((starts, radii.size))
+    _repair(arm, "isotropy", points, samples, "max", np.arange(radii.size), best_score, best_d,
+            best_branch)  # fmt: skip
+    return arm, points, wanted, samples, best_score, best_d, best_branch
+
+
 def _repair_restated(arm, samples, point, wanted):
     """The repair's candidates for one point by its docstring: the 32 samples nearest in length
     to ℓ* (a full table of distances, not the code's window), each stretched towards the
@@ -1009,20 +1027,11 @@ def test_the_repair_moves_the_samples_nearest_in_length_onto_the_middle_of_the_r
     the ``starts`` best of them are the point's starts. With no start from the samples (all
     −∞) every start is such a moved sample: its length is ℓ* (by hand, 10⁻⁹) and the starts are
     those of the restatement. 100 samples, so that the window is narrower than the samples."""
-    arm = Arm("R" * len(lengths), lengths)
-    dims, reach, a1 = arm.dof - 2, float(np.sum(lengths)), lengths[0]
-    distal = np.asarray(lengths[1:])
-    shortest, longest = max(0.0, 2 * distal.max() - distal.sum()), float(distal.sum())
-    radii = np.array([0.0, 0.3, 1.0, 1.7, reach - 0.05])
-    bearing = np.linspace(0.4, 2.8, radii.size)
-    points = radii[:, None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=-1)
-    wanted = 0.5 * (np.maximum(np.abs(radii - a1), shortest) + np.minimum(radii + a1, longest))
-    samples = np.concatenate([np.zeros((1, dims)), distal_samples(arm, 99)])
+    radii = np.array([0.0, 0.3, 1.0, 1.7, sum(lengths) - 0.05])
     starts, count = 4, radii.size
-    best_score = np.full((starts, count), -np.inf)
-    best_d, best_branch = np.zeros((starts, count, dims)), np.ones((starts, count))
-    _repair(arm, "isotropy", points, samples, "max", np.arange(count), best_score, best_d,
-            best_branch)  # fmt: skip
+    arm, points, wanted, samples, best_score, best_d, best_branch = _repaired_from_no_start(
+        lengths, radii, np.linspace(0.4, 2.8, radii.size), 100, starts
+    )
     on_band = _distal_length_by_hand(lengths, best_d)
     np.testing.assert_allclose(on_band, np.broadcast_to(wanted, on_band.shape), rtol=0, atol=1e-9)
     for k in range(count):
@@ -1367,20 +1376,11 @@ def test_with_a_start_for_every_candidate_the_repair_starts_from_exactly_the_32_
     so their scores are those of the 32 samples nearest in length to ℓ*, each on both branches
     (the restatement above), as a set. Where NumPy's selection does not rank them all, this is
     what tells the 32nd nearest from another (at 10 – 15 % of radii; see the next test)."""
-    arm = Arm("R" * len(lengths), lengths)
-    dims, reach, a1 = arm.dof - 2, float(np.sum(lengths)), lengths[0]
-    distal = np.asarray(lengths[1:])
-    shortest, longest = max(0.0, 2 * distal.max() - distal.sum()), float(distal.sum())
-    radii = np.concatenate([[0.0, 0.3, 1.7, reach - 0.05], np.linspace(0.7, 1.05, 15)])
-    points = radii[:, None] * np.stack([np.cos(radii + 0.4), np.sin(radii + 0.4)], axis=-1)
-    wanted = 0.5 * (np.maximum(np.abs(radii - a1), shortest) + np.minimum(radii + a1, longest))
-    samples = np.concatenate([np.zeros((1, dims)), distal_samples(arm, 199)])
-    starts, count = 64, radii.size
-    best_score = np.full((starts, count), -np.inf)
-    best_d, best_branch = np.zeros((starts, count, dims)), np.ones((starts, count))
-    _repair(arm, "isotropy", points, samples, "max", np.arange(count), best_score, best_d,
-            best_branch)  # fmt: skip
-    for k in range(count):
+    radii = np.concatenate([[0.0, 0.3, 1.7, sum(lengths) - 0.05], np.linspace(0.7, 1.05, 15)])
+    arm, points, wanted, samples, best_score, _, _ = _repaired_from_no_start(
+        lengths, radii, radii + 0.4, 200, 64
+    )
+    for k in range(radii.size):
         score = _repair_restated(arm, samples, points[k], wanted[k])[2]
         np.testing.assert_allclose(np.sort(best_score[:, k]), np.sort(score), rtol=0, atol=1e-12)
 
