@@ -30,6 +30,9 @@ hydra:
     name: manip-run
     chdir: false
   callbacks:
+    # The garbage collector, held while manip-run imports, on again for a sweep's process.
+    sweep_collection:
+      _target_: runner.callbacks.SweepCollection
     output_directory_check:
       _target_: runner.callbacks.OutputDirectoryCheck
     slurm_status_polling:

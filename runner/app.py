@@ -52,9 +52,11 @@ def hold_collection() -> None:
     composes its config, until :func:`release_collection`.
 
     Those imports (Hydra, pandas, pyarrow, rerun) leave about 200 000 objects that live as long
-    as the process, and every full collection walks all of them again: a third of a small
-    job's start (``benchmarks/README.md``, start-up). Collection is only held, never lost:
-    what the imports leave as garbage (about 15 000 objects, 2.5 MB) is kept.
+    as the process, and every full collection walks all of them again: a fifth of a small
+    job's start (``benchmarks/README.md``, start-up). What the imports leave as garbage (about
+    15 000 objects, 2.5 MB) is kept. A job releases the collector once it has imported what it
+    needs (:func:`runner.api.execute`), a sweep when it starts
+    (:class:`runner.callbacks.SweepCollection`).
     """
     global _collection_held
     if gc.isenabled():

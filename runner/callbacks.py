@@ -42,6 +42,17 @@ def _exit_unless_writable(directory: Path, key: str) -> None:
         raise SystemExit(EXIT_DIRECTORY_IN_USE) from None
 
 
+class SweepCollection(Callback):
+    """A sweep's own process lives as long as its jobs (hours under Slurm, while it polls):
+    the collector that ``manip-run`` held for its imports (:func:`runner.app.hold_collection`)
+    is on again from the start of a sweep, whether or not a job runs in this process."""
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        from runner.app import release_collection
+
+        release_collection()
+
+
 class OutputDirectoryCheck(Callback):
     """Fail with a clear message before any compute when the output directory is not writable
     (Hydra itself would fail creating it, but with a traceback), or when another run holds it

@@ -90,6 +90,18 @@ def test_manip_run_holds_the_collector_for_its_imports_and_a_notebook_keeps_its_
     assert (tmp_path / "nb" / "summary.parquet").exists()
 
 
+def test_a_sweep_turns_the_held_collector_on_when_it_starts():
+    code = (
+        "import gc, runner.app as app\n"
+        "from runner.callbacks import SweepCollection\n"
+        "app.hold_collection(); held = gc.isenabled()\n"
+        "SweepCollection().on_multirun_start(None)\n"
+        "print(held, gc.isenabled(), gc.get_freeze_count() > 0)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.stdout.strip() == "False True True", done.stderr
+
+
 def test_holding_the_collector_leaves_one_the_user_turned_off_alone():
     code = (
         "import gc, runner.app as app\n"
