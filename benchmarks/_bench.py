@@ -170,9 +170,10 @@ def run_whole_job(cfg, out: Path):
     import runner.job
     from runner.context import JobContext
 
-    if gc.get_freeze_count() == 0:  # what manip-run's imports left, frozen as it does
-        gc.freeze()  # (runner.app.release_collection)
-    return runner.job.run_job(runner.build.build(cfg), JobContext(out))
+    spec = runner.build.build(cfg)
+    if gc.get_freeze_count() == 0:  # about the heap manip-run leaves (its import garbage is
+        gc.freeze()  # kept there, collected here): runner.app.release_garbage_collector
+    return runner.job.run_job(spec, JobContext(out))
 
 
 # ---------------------------------------------------------------------------------- phases

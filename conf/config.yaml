@@ -31,8 +31,8 @@ hydra:
     chdir: false
   callbacks:
     # The garbage collector, held while manip-run imports, on again for a sweep's process.
-    sweep_collection:
-      _target_: runner.callbacks.SweepCollection
+    sweep_garbage_collector:
+      _target_: runner.callbacks.SweepGarbageCollector
     output_directory_check:
       _target_: runner.callbacks.OutputDirectoryCheck
     slurm_status_polling:

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 from omegaconf import DictConfig, OmegaConf
 
 from manip.errors import ManipError
-from runner.app import release_collection
+from runner.app import release_garbage_collector
 from runner.build import build, config_columns
 from runner.config import CONFIG_DIR, register_schemas
 from runner.context import JobContext
@@ -50,7 +50,7 @@ def execute(cfg: DictConfig, context: JobContext) -> pd.DataFrame:
             # so that a mistake is reported at once.
             from runner.job import run_job
 
-            release_collection()  # held by manip-run while it imported and composed
+            release_garbage_collector()  # held by manip-run while it imported, composed, checked
             return run_job(spec, context)
         except ManipError as error:
             _record_failure(cfg, context, str(error))

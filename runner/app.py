@@ -43,34 +43,36 @@ def quiet_console(environ: MutableMapping[str, str] = os.environ, *, terminal: b
         logging.getLogger(name).setLevel(logging.WARNING)
 
 
-#: Whether :func:`hold_collection` holds the collector until :func:`release_collection`.
-_collection_held = False
+#: Whether :func:`hold_garbage_collector` holds the collector (until
+#: :func:`release_garbage_collector`).
+_garbage_collector_held = False
 
 
-def hold_collection() -> None:
-    """Hold Python's cyclic garbage collector while the command imports what a job needs and
-    composes its config, until :func:`release_collection`.
+def hold_garbage_collector() -> None:
+    """Hold Python's cyclic garbage collector while the command imports what a job needs,
+    composes its config and checks it (``runner.build``), until
+    :func:`release_garbage_collector`.
 
     Those imports (Hydra, pandas, pyarrow, rerun) leave about 200 000 objects that live as long
     as the process, and every full collection walks all of them again: a fifth of a small
     job's start (``benchmarks/README.md``, start-up). What the imports leave as garbage (about
     15 000 objects, 2.5 MB) is kept. A job releases the collector once it has imported what it
     needs (:func:`runner.api.execute`), a sweep when it starts
-    (:class:`runner.callbacks.SweepCollection`).
+    (:class:`runner.callbacks.SweepGarbageCollector`).
     """
-    global _collection_held
+    global _garbage_collector_held
     if gc.isenabled():
         gc.disable()
-        _collection_held = True
+        _garbage_collector_held = True
 
 
-def release_collection() -> None:
+def release_garbage_collector() -> None:
     """Everything alive now out of the collector's sight for good (``gc.freeze``: the imported
     libraries), and the collector on again for what the job creates. Does nothing unless
-    :func:`hold_collection` held it: the Python API and a notebook keep theirs as they are."""
-    global _collection_held
-    if _collection_held:
-        _collection_held = False
+    :func:`hold_garbage_collector` held it: the Python API and a notebook keep theirs."""
+    global _garbage_collector_held
+    if _garbage_collector_held:
+        _garbage_collector_held = False
         gc.freeze()
         gc.enable()
 
@@ -79,7 +81,7 @@ def main() -> None:
     """Console entry point of ``manip-run``."""
     import sys
 
-    hold_collection()
+    hold_garbage_collector()
     pin_blas_threads()
     quiet_console(terminal=sys.stderr.isatty())
     from runner.help import wants_help

@@ -42,15 +42,16 @@ def _exit_unless_writable(directory: Path, key: str) -> None:
         raise SystemExit(EXIT_DIRECTORY_IN_USE) from None
 
 
-class SweepCollection(Callback):
+class SweepGarbageCollector(Callback):
     """A sweep's own process lives as long as its jobs (hours under Slurm, while it polls):
-    the collector that ``manip-run`` held for its imports (:func:`runner.app.hold_collection`)
-    is on again from the start of a sweep, whether or not a job runs in this process."""
+    the garbage collector that ``manip-run`` held for its imports
+    (:func:`runner.app.hold_garbage_collector`) is on again from the start of a sweep, whether
+    or not a job runs in this process."""
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        from runner.app import release_collection
+        from runner.app import release_garbage_collector
 
-        release_collection()
+        release_garbage_collector()
 
 
 class OutputDirectoryCheck(Callback):

@@ -1385,27 +1385,35 @@ def test_with_a_start_for_every_candidate_the_repair_starts_from_exactly_the_32_
         np.testing.assert_allclose(np.sort(best_score[:, k]), np.sort(score), rtol=0, atol=1e-12)
 
 
-def _numpy_dispatches_x86_v3() -> bool:
+def _dispatched_cpu_features() -> list[str]:
+    """The CPU targets NumPy dispatches to on this machine beyond its baseline (X86_V3, …)."""
     from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
 
-    return "X86_V3" in __cpu_dispatch__ and bool(__cpu_features__.get("X86_V3"))
+    return [name for name in __cpu_dispatch__ if __cpu_features__.get(name)]
 
 
-@pytest.mark.skipif(not _numpy_dispatches_x86_v3(), reason="NumPy dispatches no X86_V3 here")
+@pytest.mark.skipif(not _dispatched_cpu_features(), reason="NumPy dispatches nothing here")
 def test_the_repair_finds_the_32_nearest_under_numpy_s_portable_selection_too():
     """On an AVX2 machine NumPy's ``argpartition`` of at most 256 values is a full sort
     (x86-simd-sort), so a selection one place short of the 32 nearest still finds them;
     elsewhere (an ARM machine, an older x86) it is introselect, which orders only the kth. The
-    test above, run again in a process with NumPy's X86_V3 dispatch disabled, after checking
-    that the selection there is introselect."""
-    env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": "X86_V3"}
-    probe = ("import numpy as np; x = np.abs(np.linspace(0.0, 1.0, 64) - 0.5); "
-             "p = np.argpartition(x, 30); assert x[p[31]] != np.sort(x)[31]")  # fmt: skip
-    subprocess.run([sys.executable, "-c", probe], env=env, check=True)
+    test above, run again in a process with every dispatched target of NumPy disabled, after
+    checking that the selection there is introselect."""
+    env = {name: value for name, value in os.environ.items() if not name.startswith("PYTEST_")}
+    env["NPY_DISABLE_CPU_FEATURES"] = " ".join(_dispatched_cpu_features())
     test = "test_with_a_start_for_every_candidate_the_repair_starts_from_exactly_the_32_nearest"
-    node = f"{__file__}::{test}"
-    result = subprocess.run(
-        [sys.executable, "-m", "pytest", "-n0", "-p", "no:cacheprovider", "--no-header", node],
-        env=env, capture_output=True, text=True, cwd=Path(__file__).parents[2],
-    )  # fmt: skip
-    assert result.returncode == 0, result.stdout[-3000:]
+    lengths = [(1.0, 1.2, 0.5, 0.4), (1.0, 0.7, 0.9, 0.5)]
+    code = (
+        "import sys; import numpy as np\n"
+        "x = np.abs(np.linspace(0.0, 1.0, 64) - 0.5); p = np.argpartition(x, 30)\n"
+        "assert x[p[31]] != np.sort(x)[31], 'argpartition sorts fully here'\n"
+        f"sys.path[:0] = [{str(Path(__file__).parent)!r}, {str(Path(__file__).parents[1])!r}]\n"
+        f"import {Path(__file__).stem} as tests\n"
+        f"for lengths in {lengths!r}:\n"
+        f"    tests.{test}(lengths)\n"
+        "print('ok')"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert done.stdout.strip() == "ok", done.stderr[-3000:]

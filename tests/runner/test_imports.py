@@ -71,21 +71,32 @@ def test_manip_run_runs_numpy_on_one_blas_thread_and_a_notebook_keeps_its_own(tm
 
 @pytest.mark.slow
 def test_manip_run_holds_the_collector_for_its_imports_and_a_notebook_keeps_its_own(tmp_path):
-    """manip-run freezes what it imported before the job (``gc.freeze``) and runs the job with
-    the collector on; ``runner.run`` from Python leaves the collector as it was."""
-    state = "import gc; print(gc.isenabled(), gc.get_freeze_count())"
-    cli = python(
-        "import sys\n"
-        f"sys.argv = ['manip-run', 'grid.resolution=5', 'hydra.run.dir={tmp_path / 'cli'}']\n"
-        "import runner.app\nrunner.app.main()\n" + state
+    """manip-run checks the config with the collector held, then freezes what it imported
+    (``gc.freeze``) and runs the job with the collector on; ``runner.run`` from Python leaves
+    the collector as it was. Seen from the checks (``build``) and the job (``run_job``)."""
+    seen = (
+        "import gc, runner.api, runner.job\n"
+        "seen = []\n"
+        "def spy(name, function):\n"
+        "    def wrapper(*args, **kwargs):\n"
+        "        seen.append((name, gc.isenabled(), gc.get_freeze_count() > 100_000))\n"
+        "        return function(*args, **kwargs)\n"
+        "    return wrapper\n"
+        "runner.api.build = spy('build', runner.api.build)\n"
+        "runner.job.run_job = spy('run_job', runner.job.run_job)\n"
     )
-    enabled, frozen = cli.split()
-    assert enabled == "True" and int(frozen) > 100_000  # pandas, pyarrow, rerun, Hydra
+    cli = python(
+        seen + "import sys\n"
+        f"sys.argv = ['manip-run', 'grid.resolution=5', 'hydra.run.dir={tmp_path / 'cli'}']\n"
+        "import runner.app\nrunner.app.main()\nprint(seen, gc.isenabled())"
+    )
+    assert cli == "[('build', False, False), ('run_job', True, True)] True"
     notebook_dir = str(tmp_path / "nb")
     notebook = python(
-        f"import runner; runner.run(['grid.resolution=5'], {notebook_dir!r})\n" + state
+        seen + f"import runner; runner.run(['grid.resolution=5'], {notebook_dir!r})\n"
+        "print(seen, gc.get_freeze_count())"
     )
-    assert notebook == "True 0"
+    assert notebook == "[('build', True, False), ('run_job', True, False)] 0"
     assert (tmp_path / "cli" / "summary.parquet").exists()
     assert (tmp_path / "nb" / "summary.parquet").exists()
 
@@ -93,9 +104,9 @@ def test_manip_run_holds_the_collector_for_its_imports_and_a_notebook_keeps_its_
 def test_a_sweep_turns_the_held_collector_on_when_it_starts():
     code = (
         "import gc, runner.app as app\n"
-        "from runner.callbacks import SweepCollection\n"
-        "app.hold_collection(); held = gc.isenabled()\n"
-        "SweepCollection().on_multirun_start(None)\n"
+        "from runner.callbacks import SweepGarbageCollector\n"
+        "app.hold_garbage_collector(); held = gc.isenabled()\n"
+        "SweepGarbageCollector().on_multirun_start(None)\n"
         "print(held, gc.isenabled(), gc.get_freeze_count() > 0)"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
@@ -105,9 +116,10 @@ def test_a_sweep_turns_the_held_collector_on_when_it_starts():
 def test_holding_the_collector_leaves_one_the_user_turned_off_alone():
     code = (
         "import gc, runner.app as app\n"
-        "gc.disable(); app.hold_collection(); app.release_collection()\n"
+        "gc.disable(); app.hold_garbage_collector(); app.release_garbage_collector()\n"
         "print(gc.isenabled(), gc.get_freeze_count())\n"
-        "gc.enable(); app.hold_collection(); held = gc.isenabled(); app.release_collection()\n"
+        "gc.enable(); app.hold_garbage_collector(); held = gc.isenabled()\n"
+        "app.release_garbage_collector()\n"
         "print(held, gc.isenabled(), gc.get_freeze_count() > 0)"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
