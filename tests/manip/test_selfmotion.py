@@ -452,6 +452,19 @@ def test_the_charts_reach_has_the_slack_of_rr_elbow_and_beyond_it_the_nearest_ri
         assert not np.isnan(values).any(), metric
 
 
+def _random_rows_on_the_x_axis(seed: int, count: int):
+    """``count`` ascent rows of the RRRR arm (1, .7, .9, .5): targets at random radii in
+    [0.3, 2.8] on the x axis, random distal joints and branches; ``(arm, points, start,
+    branch)``."""
+    arm = Arm("RRRR", (1.0, 0.7, 0.9, 0.5))
+    rng = np.random.default_rng(seed)
+    radius = rng.uniform(0.3, 2.8, count)
+    points = np.stack([radius, np.zeros_like(radius)], axis=-1)
+    start = rng.uniform(-PI, PI, (count, 2))
+    branch = rng.choice([-1.0, 1.0], count)
+    return arm, points, start, branch
+
+
 @pytest.mark.filterwarnings("ignore:invalid value encountered in subtract")
 @pytest.mark.parametrize(("metric", "reduce"), [("yoshikawa", "max"), ("isotropy", "max"),
                                                 ("condition", "min")])  # fmt: skip
@@ -460,12 +473,7 @@ def test_the_ascent_never_loses_and_where_it_converged_the_metric_is_stationary(
     never below its start and is the chart's value at the row's final distal joints, and where
     a row reports convergence, central differences of the chart's values along the distal
     joints vanish (relative to the value): a local optimum, not merely a stalled step."""
-    arm = Arm("RRRR", (1.0, 0.7, 0.9, 0.5))
-    rng = np.random.default_rng(5)
-    radius = rng.uniform(0.3, 2.8, 40)
-    points = np.stack([radius, np.zeros_like(radius)], axis=-1)
-    start = rng.uniform(-PI, PI, (40, 2))
-    branch = rng.choice([-1.0, 1.0], 40)
+    arm, points, start, branch = _random_rows_on_the_x_axis(seed=5, count=40)
     values, reachable = chart_values(arm, metric, start, branch, points)
     start_score = _score(values, reachable, reduce)
     score, d, converged = _ascend(arm, metric, reduce, start_score, start, branch, points, 150)
@@ -667,12 +675,7 @@ def test_the_ascent_of_each_row_is_the_ascent_of_that_row_alone():
     """The rows of ``_ascend`` are independent searches: each row climbed alone (a batch of
     one, or of the others without it) ends where it ends in the batch, with the same score
     and the same convergence."""
-    arm = Arm("RRRR", (1.0, 0.7, 0.9, 0.5))
-    rng = np.random.default_rng(8)
-    radius = rng.uniform(0.3, 2.8, 8)
-    points = np.stack([radius, np.zeros_like(radius)], axis=-1)
-    start = rng.uniform(-PI, PI, (8, 2))
-    branch = rng.choice([-1.0, 1.0], 8)
+    arm, points, start, branch = _random_rows_on_the_x_axis(seed=8, count=8)
     start_score = _score(*chart_values(arm, "isotropy", start, branch, points), "max")
     assert np.isfinite(start_score).sum() >= 4
     batch = _ascend(arm, "isotropy", "max", start_score, start, branch, points, 60)
