@@ -51,7 +51,11 @@ def joint_references(
     q_desired, _ = arm.inverse_kinematics(x_desired, elbow=elbow)  # type: ignore[arg-type]
     jacobian = arm.jacobian(q_desired)
     regular = singular_values(jacobian)[..., 1] >= tolerance
-    qdot_desired = damped_pseudoinverse_apply(jacobian, xdot_desired, 0.0)
+    qdot_desired = np.empty_like(q_desired)
+    # Only where J is regular: at an exact singularity J Jᵀ has no inverse.
+    qdot_desired[regular] = damped_pseudoinverse_apply(
+        jacobian[regular], xdot_desired[regular], 0.0
+    )
     if not regular.all():
         irregular = times[~regular]
         step = 1e-6 * trajectory.period

@@ -13,6 +13,7 @@ import pytest
 
 from manip.arm import Arm, rp_arm, rr_arm, rrr_arm
 from manip.compiled import NoKernelError, layout, run, simulate, supports
+from manip.compiled.run import joint_references
 from manip.controllers import (
     Augmented,
     DampedLeastSquares,
@@ -23,7 +24,7 @@ from manip.controllers import (
     TaskSpace,
 )
 from manip.cycles import steps_per_cycle
-from manip.metrics import metric_values
+from manip.metrics import metric_values, singular_values
 from manip.pose import homogenise, orientation_row
 from manip.pose_tracking import (
     ConstantOrientation,
@@ -32,7 +33,7 @@ from manip.pose_tracking import (
     pose_configurations_reaching,
 )
 from manip.secondary import LinkAngle, LinkTip
-from manip.simulation import configurations_reaching
+from manip.simulation import configurations_reaching, joint_reference
 from manip.simulation import simulate as reference_simulate
 from manip.trajectories import Figure8, Line, circle
 
@@ -250,6 +251,22 @@ def test_the_stretched_cases_do_flag_singular_steps():
         arm, controller, path = CASES[case]
         rollouts = simulate(arm, path, controller, starts(arm, path, 6), 0.01, 4.0)
         assert rollouts.near_singular.any(), case
+
+
+def test_the_desired_joint_motion_through_singular_instants_is_the_per_instant_reference():
+    """The batched desired motion of a joint-space law (``joint_references``) equals the
+    per-instant one of the NumPy engine (``joint_reference``) at every instant of a path that
+    leaves the RR arm's reach, where ``J(q_d)`` is exactly singular: finite, and without a
+    warning (the suite turns a ``RuntimeWarning`` into an error)."""
+    arm, tolerance = rr_arm(), 0.05
+    times = np.linspace(0.0, 4.0, 401)
+    q_desired, qdot_desired = joint_references(arm, RR_STRETCHED, times, "up", tolerance)
+    assert (singular_values(arm.jacobian(q_desired))[:, 1] == 0.0).any()
+    for index, t in enumerate(times):
+        reference = joint_reference(arm, RR_STRETCHED, float(t), 1, "up", tolerance)
+        np.testing.assert_allclose(q_desired[index], reference.q[0], rtol=0, atol=1e-15)
+        np.testing.assert_allclose(qdot_desired[index], reference.qdot[0], rtol=1e-12)
+    assert np.isfinite(qdot_desired).all()
 
 
 @pytest.mark.parametrize("integrator", ["euler", "rk4"])
