@@ -172,7 +172,7 @@ def run_whole_job(cfg, out: Path):
 
     spec = runner.build.build(cfg)
     if gc.get_freeze_count() == 0:  # about the heap manip-run leaves (its import garbage is
-        gc.freeze()  # kept there, collected here): runner.app.release_garbage_collector
+        gc.freeze()  # kept there, collected here): runner.collector.release_garbage_collector
     return runner.job.run_job(spec, JobContext(out))
 
 

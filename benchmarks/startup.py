@@ -5,7 +5,10 @@ Three commands, each in a fresh process, interleaved (A B C A B C ...), the mini
 - the baseline, ``python -c "import numpy, pandas"``: what any pandas user's script pays;
 - ``manip-run --help`` (goal: at most 1.5 s wall);
 - ``manip-run grid.resolution=40 hydra.run.dir=<tmp>``, a whole 40² workspace job with its
-  ``run.rrd``, ``grid.parquet`` and ``summary.parquet`` (goal: at most 2.5 s wall).
+  ``run.rrd``, ``grid.parquet`` and ``summary.parquet`` (goal: at most 2.5 s wall);
+- ``manip-sweep`` of a two-job sweep of such jobs and ``manip-plot`` of one, each also as the
+  same function called with the garbage collector left as Python starts it (``not held``): what
+  holding it while the command imports (``runner.collector.hold_garbage_collector``) saves.
 
 The bytecode of the environment and of manip is compiled first, and the measured processes
 run without ``PYTHONDONTWRITEBYTECODE``: a user's machine caches bytecode, these machines
@@ -36,6 +39,12 @@ from _bench import ROOT, interleaved_min, machine, parser, seconds, value_line
 
 SCRIPTS = Path(sysconfig.get_path("scripts"))
 JOB = ["grid.resolution=40"]
+#: The commands' functions without their console entry points (``runner.app``): the collector
+#: is not held.
+NOT_HELD = {
+    "manip-sweep": "import sys; from runner.sweep.table import main; main(sys.argv[1:])",
+    "manip-plot": "import sys; from runner.figures.cli import main; main(sys.argv[1:])",
+}
 BASELINE = "import numpy, pandas"
 
 
@@ -104,7 +113,17 @@ def main() -> None:
     manip_run = str(SCRIPTS / "manip-run")
     with tempfile.TemporaryDirectory(prefix="manip-startup-") as scratch:
         folder = Path(scratch)
-        job_dir = folder / "job"
+        job_dir, figures_dir = folder / "job", folder / "figures"
+        drawn_job, sweep_dir = folder / "drawn", folder / "sweep"
+        run("set-up", [manip_run, *JOB, f"hydra.run.dir={drawn_job}"], folder)
+        run("set-up", [manip_run, "-m", *JOB, "arm=rr,rp", f"hydra.sweep.dir={sweep_dir}"], folder)
+        arguments = {"manip-sweep": [str(sweep_dir)],
+                     "manip-plot": [str(drawn_job), "--out", str(figures_dir)]}  # fmt: skip
+
+        def command(name: str, held: bool) -> list[str]:
+            start = [str(SCRIPTS / name)] if held else [sys.executable, "-c", NOT_HELD[name]]
+            return start + arguments[name]
+
         sides = {
             BASELINE: lambda: run(BASELINE, [sys.executable, "-c", BASELINE], folder),
             "manip-run --help": lambda: run("manip-run --help", [manip_run, "--help"], folder),
@@ -112,11 +131,22 @@ def main() -> None:
                 "40² job", [manip_run, *JOB, f"hydra.run.dir={job_dir}"], folder
             ),
         }
+        for name in NOT_HELD:
+            for held in (True, False):
+                label = name if held else f"{name}, not held"
+                sides[label] = lambda label=label, name=name, held=held: run(
+                    label, command(name, held), folder
+                )
+
+        def clean() -> None:
+            shutil.rmtree(job_dir, ignore_errors=True)
+            shutil.rmtree(figures_dir, ignore_errors=True)
+
         # One untimed round: the first start after compiling reads everything from the disk.
         for side in sides.values():
             side()
-            shutil.rmtree(job_dir, ignore_errors=True)
-        best = interleaved_min(sides, repeats, between=lambda: shutil.rmtree(job_dir, True))
+            clean()
+        best = interleaved_min(sides, repeats, between=clean)
     baseline, baseline_cpu = best[BASELINE], CPU_SECONDS[BASELINE]
     for name, value in best.items():
         cpu = CPU_SECONDS[name]
@@ -124,6 +154,9 @@ def main() -> None:
             f"{name}: wall {seconds(value)} ({value / baseline:.2f}x {BASELINE}), "
             f"CPU {seconds(cpu)} ({cpu / baseline_cpu:.2f}x)"
         )
+    for name in NOT_HELD:
+        held, not_held = best[name], best[f"{name}, not held"]
+        print(f"{name}, collector held while importing: {held / not_held:.3f}x not held (wall)")
     value_line("20a", "manip-run --help, wall", best["manip-run --help"], "<= 1.5", "s")
     value_line("20b", "40² workspace job, wall", best["40² job"], "<= 2.5", "s")
     if args.install_size:

@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING
 from omegaconf import DictConfig, OmegaConf
 
 from manip.errors import ManipError
-from runner.app import release_garbage_collector
 from runner.build import build, config_columns
+from runner.collector import release_garbage_collector
 from runner.config import CONFIG_DIR, register_schemas
 from runner.context import JobContext
 from runner.disk import NoSpaceError, is_no_space

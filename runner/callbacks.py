@@ -45,11 +45,11 @@ def _exit_unless_writable(directory: Path, key: str) -> None:
 class SweepGarbageCollector(Callback):
     """A sweep's own process lives as long as its jobs (hours under Slurm, while it polls):
     the garbage collector that ``manip-run`` held for its imports
-    (:func:`runner.app.hold_garbage_collector`) is on again from the start of a sweep, whether
+    (:func:`runner.collector.hold_garbage_collector`) is on again from the start of a sweep, whether
     or not a job runs in this process."""
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        from runner.app import release_garbage_collector
+        from runner.collector import release_garbage_collector
 
         release_garbage_collector()
 

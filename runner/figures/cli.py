@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from manip.errors import ManipError
+from runner.collector import release_garbage_collector
 from runner.errors import EXIT_BAD_INPUT
 
 if TYPE_CHECKING:
@@ -142,6 +143,7 @@ def plot(
     from runner.figures.data import Sweep, TrackingJob, WorkspaceJob, open_directory
     from runner.figures.style import Output, save
 
+    release_garbage_collector()  # held by manip-plot while it imported matplotlib, pandas, rerun
     drawable = open_directory(directory)
     if options.rollouts and not isinstance(drawable, TrackingJob):
         raise ManipError(f"--rollouts: {directory} is not a tracking job (it has no rollouts)")

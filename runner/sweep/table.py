@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from runner.collector import release_garbage_collector
 from runner.context import JobContext
 from runner.errors import EXIT_FAILED_JOBS
 from runner.sweep.statuses import FAILED_STATUSES
@@ -245,6 +246,9 @@ def main(argv: list[str] | None = None) -> None:
             file=sys.stderr,
         )
         raise SystemExit(2)
+    import runner.sweep.view  # noqa: F401  pandas, pyarrow and rerun: what the table needs
+
+    release_garbage_collector()  # held by manip-sweep while it imported them
     jobs, failed = finish_sweep(sweep_dir)
     for line in failed:
         print(f"manip-sweep: {line}", file=sys.stderr)

@@ -1,4 +1,5 @@
-"""Importing manip or runner changes nothing; manip-run pins BLAS where its process starts."""
+"""Importing manip or runner changes nothing; manip-run pins BLAS where its process starts;
+the commands hold the garbage collector while they import."""
 
 import json
 import os
@@ -101,9 +102,55 @@ def test_manip_run_holds_the_collector_for_its_imports_and_a_notebook_keeps_its_
     assert (tmp_path / "nb" / "summary.parquet").exists()
 
 
+#: The libraries each command imports before its work (the collector released after them).
+COMMAND_LIBRARIES = {
+    "sweep_main": ("pandas", "pyarrow.parquet", "rerun"),
+    "plot_main": ("matplotlib.pyplot", "pandas", "rerun"),
+}
+
+
+@pytest.mark.slow
+def test_manip_sweep_and_manip_plot_hold_the_collector_while_they_import(tmp_path):
+    """Each command's entry point (``runner.app``) holds the collector until the command has
+    imported its libraries, then freezes them and turns it on for the work; the same functions
+    called from Python leave the collector alone."""
+    sweep_dir = tmp_path / "sweep"
+    subprocess.run(
+        [sys.executable, "-m", "runner", "-m", "grid.resolution=5", "arm=rr,rp",
+         f"hydra.sweep.dir={sweep_dir}"],
+        check=True, capture_output=True,
+    )  # fmt: skip
+    (sweep_dir / "summary.parquet").unlink()
+    arguments = {
+        "sweep_main": [str(sweep_dir)],
+        "plot_main": [str(sweep_dir / "0"), "--format", "png", "--out", str(tmp_path / "fig")],
+    }
+    for entry, libraries in COMMAND_LIBRARIES.items():
+        spy = (
+            "import gc, sys, runner.app as app, runner.collector as collector\n"
+            "seen = []\n"
+            "release = collector.release_garbage_collector\n"
+            "def spy():\n"
+            f"    seen.append((gc.isenabled(), all(m in sys.modules for m in {libraries!r})))\n"
+            "    release()\n"
+            "    seen.append((gc.isenabled(), gc.get_freeze_count() > 100_000))\n"
+            "collector.release_garbage_collector = spy\n"
+            f"sys.argv = ['manip', *{arguments[entry]!r}]\n"
+        )
+        assert python(spy + f"app.{entry}()\nprint(seen)") == "[(False, True), (True, True)]"
+        module = "runner.sweep.table" if entry == "sweep_main" else "runner.figures.cli"
+        from_python = python(
+            spy + f"from {module} import main\nmain(sys.argv[1:])\n"
+            "print(seen, gc.isenabled(), gc.get_freeze_count())"
+        )
+        assert from_python == "[(True, True), (True, False)] True 0", entry
+    assert (sweep_dir / "summary.parquet").exists()
+    assert (tmp_path / "fig").is_dir() and any((tmp_path / "fig").glob("*.png"))
+
+
 def test_a_sweep_turns_the_held_collector_on_when_it_starts():
     code = (
-        "import gc, runner.app as app\n"
+        "import gc, runner.collector as app\n"
         "from runner.callbacks import SweepGarbageCollector\n"
         "app.hold_garbage_collector(); held = gc.isenabled()\n"
         "SweepGarbageCollector().on_multirun_start(None)\n"
@@ -115,7 +162,7 @@ def test_a_sweep_turns_the_held_collector_on_when_it_starts():
 
 def test_holding_the_collector_leaves_one_the_user_turned_off_alone():
     code = (
-        "import gc, runner.app as app\n"
+        "import gc, runner.collector as app\n"
         "gc.disable(); app.hold_garbage_collector(); app.release_garbage_collector()\n"
         "print(gc.isenabled(), gc.get_freeze_count())\n"
         "gc.enable(); app.hold_garbage_collector(); held = gc.isenabled()\n"
