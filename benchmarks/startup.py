@@ -1,6 +1,6 @@
 """Target 20: start-up of the installed commands, against importing numpy and pandas.
 
-Three commands, each in a fresh process, interleaved (A B C A B C ...), the minimum kept:
+Each command in a fresh process, interleaved (A B C A B C ...), the minimum kept:
 
 - the baseline, ``python -c "import numpy, pandas"``: what any pandas user's script pays;
 - ``manip-run --help`` (goal: at most 1.5 s wall);
@@ -9,6 +9,7 @@ Three commands, each in a fresh process, interleaved (A B C A B C ...), the mini
 - ``manip-sweep`` of a two-job sweep of such jobs and ``manip-plot`` of one, each also as the
   same function called with the garbage collector left as Python starts it (``not held``): what
   holding it while the command imports (``runner.collector.hold_garbage_collector``) saves.
+  ``--quick`` draws and sweeps 5² jobs, and runs no untimed round first.
 
 The bytecode of the environment and of manip is compiled first, and the measured processes
 run without ``PYTHONDONTWRITEBYTECODE``: a user's machine caches bytecode, these machines
@@ -115,8 +116,9 @@ def main() -> None:
         folder = Path(scratch)
         job_dir, figures_dir = folder / "job", folder / "figures"
         drawn_job, sweep_dir = folder / "drawn", folder / "sweep"
-        run("set-up", [manip_run, *JOB, f"hydra.run.dir={drawn_job}"], folder)
-        run("set-up", [manip_run, "-m", *JOB, "arm=rr,rp", f"hydra.sweep.dir={sweep_dir}"], folder)
+        made = ["grid.resolution=5"] if args.quick else JOB
+        run("set-up", [manip_run, *made, f"hydra.run.dir={drawn_job}"], folder)
+        run("set-up", [manip_run, "-m", *made, "arm=rr,rp", f"hydra.sweep.dir={sweep_dir}"], folder)
         arguments = {"manip-sweep": [str(sweep_dir)],
                      "manip-plot": [str(drawn_job), "--out", str(figures_dir)]}  # fmt: skip
 
@@ -143,7 +145,7 @@ def main() -> None:
             shutil.rmtree(figures_dir, ignore_errors=True)
 
         # One untimed round: the first start after compiling reads everything from the disk.
-        for side in sides.values():
+        for side in sides.values() if not args.quick else ():
             side()
             clean()
         best = interleaved_min(sides, repeats, between=clean)

@@ -2,10 +2,9 @@
 
 The imports of a job or a command (Hydra, pandas, pyarrow, rerun, matplotlib) leave about
 200 000 objects that live as long as the process, and every full collection walks all of them
-again: a fifth of a small job's start (``benchmarks/README.md``, start-up). The console entry
-points (:mod:`runner.app`) hold the collector from their first line; each command releases it
-once it has imported what it needs, freezing those objects out of the collector's sight.
-Called from Python (a notebook, a study, the tests), nothing here changes the collector.
+again: a fifth of a small job's start (``benchmarks/README.md``, start-up). Only the console
+entry points (:mod:`runner.app`) hold it; a release without a hold does nothing, so the same
+code called from Python (a notebook, a study, the tests) leaves the collector as it is.
 """
 
 from __future__ import annotations
@@ -35,8 +34,8 @@ def hold_garbage_collector() -> None:
 
 def release_garbage_collector() -> None:
     """Everything alive now out of the collector's sight for good (``gc.freeze``: the imported
-    libraries), and the collector on again for what the job creates. Does nothing unless
-    :func:`hold_garbage_collector` held it: the Python API and a notebook keep theirs."""
+    libraries), and the collector on again for the work. Does nothing unless
+    :func:`hold_garbage_collector` held it."""
     global _garbage_collector_held
     if _garbage_collector_held:
         _garbage_collector_held = False

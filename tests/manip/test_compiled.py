@@ -253,11 +253,12 @@ def test_the_stretched_cases_do_flag_singular_steps():
         assert rollouts.near_singular.any(), case
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")
 def test_the_desired_joint_motion_through_singular_instants_is_the_per_instant_reference():
     """The batched desired motion of a joint-space law (``joint_references``) equals the
     per-instant one of the NumPy engine (``joint_reference``) at every instant of a path that
     leaves the RR arm's reach, where ``J(q_d)`` is exactly singular: finite, and without a
-    warning (the suite turns a ``RuntimeWarning`` into an error)."""
+    warning."""
     arm, tolerance = rr_arm(), 0.05
     times = np.linspace(0.0, 4.0, 401)
     q_desired, qdot_desired = joint_references(arm, RR_STRETCHED, times, "up", tolerance)

@@ -3,6 +3,7 @@ the commands hold the garbage collector while they import."""
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -112,40 +113,47 @@ COMMAND_LIBRARIES = {
 @pytest.mark.slow
 def test_manip_sweep_and_manip_plot_hold_the_collector_while_they_import(tmp_path):
     """Each command's entry point (``runner.app``) holds the collector until the command has
-    imported its libraries, then freezes them and turns it on for the work; the same functions
-    called from Python leave the collector alone."""
-    sweep_dir = tmp_path / "sweep"
+    imported its libraries, and releases it (freezing them) before its work: the sweep table
+    and the figures are not written yet. The same functions called from Python leave the
+    collector alone."""
+    sweep_dir, figures = tmp_path / "sweep", tmp_path / "fig"
     subprocess.run(
         [sys.executable, "-m", "runner", "-m", "grid.resolution=5", "arm=rr,rp",
          f"hydra.sweep.dir={sweep_dir}"],
         check=True, capture_output=True,
     )  # fmt: skip
-    (sweep_dir / "summary.parquet").unlink()
     arguments = {
         "sweep_main": [str(sweep_dir)],
-        "plot_main": [str(sweep_dir / "0"), "--format", "png", "--out", str(tmp_path / "fig")],
+        "plot_main": [str(sweep_dir / "0"), "--format", "png", "--out", str(figures)],
     }
+    #: What each command's work writes.
+    written = {"sweep_main": sweep_dir / "summary.parquet", "plot_main": figures}
     for entry, libraries in COMMAND_LIBRARIES.items():
         spy = (
-            "import gc, sys, runner.app as app, runner.collector as collector\n"
+            "import gc, os, sys, runner.app as app, runner.collector as collector\n"
             "seen = []\n"
             "release = collector.release_garbage_collector\n"
             "def spy():\n"
-            f"    seen.append((gc.isenabled(), all(m in sys.modules for m in {libraries!r})))\n"
+            f"    imported = all(m in sys.modules for m in {libraries!r})\n"
+            f"    work = os.path.exists({str(written[entry])!r})\n"
+            "    seen.append((gc.isenabled(), imported, work))\n"
             "    release()\n"
             "    seen.append((gc.isenabled(), gc.get_freeze_count() > 100_000))\n"
             "collector.release_garbage_collector = spy\n"
             f"sys.argv = ['manip', *{arguments[entry]!r}]\n"
         )
-        assert python(spy + f"app.{entry}()\nprint(seen)") == "[(False, True), (True, True)]"
         module = "runner.sweep.table" if entry == "sweep_main" else "runner.figures.cli"
-        from_python = python(
-            spy + f"from {module} import main\nmain(sys.argv[1:])\n"
-            "print(seen, gc.isenabled(), gc.get_freeze_count())"
-        )
-        assert from_python == "[(True, True), (True, False)] True 0", entry
-    assert (sweep_dir / "summary.parquet").exists()
-    assert (tmp_path / "fig").is_dir() and any((tmp_path / "fig").glob("*.png"))
+        for call, expected in [
+            (f"app.{entry}()\nprint(seen)", "[(False, True, False), (True, True)]"),
+            (f"from {module} import main\nmain(sys.argv[1:])\n"
+             "print(seen, gc.isenabled(), gc.get_freeze_count())",
+             "[(True, True, False), (True, False)] True 0"),
+        ]:  # fmt: skip
+            shutil.rmtree(figures, ignore_errors=True)
+            (sweep_dir / "summary.parquet").unlink(missing_ok=True)
+            assert python(spy + call) == expected, entry
+            assert written[entry].exists(), entry
+    assert any(figures.glob("*.png"))
 
 
 def test_a_sweep_turns_the_held_collector_on_when_it_starts():

@@ -1,6 +1,7 @@
 """manip as an installed tool: the wheel in a fresh virtual environment outside the checkout,
-run from an empty folder — a job, a sweep, ``--help``, ``runner.run``, a user's config folder
-with an arm of its own, a plugin package's options, and a missing extra."""
+run from an empty folder — a job, a sweep and ``manip-sweep``, ``--help``, ``runner.run``, a
+user's config folder with an arm of its own, a plugin package's options, and a missing extra
+(``manip-run``'s and ``manip-plot``'s)."""
 
 from __future__ import annotations
 
@@ -82,6 +83,10 @@ def test_a_sweep_writes_its_table_and_says_where(venv, folder):
     output = done.stdout + done.stderr
     assert str((folder / "sw" / "summary.parquet").resolve()) in output
     assert f"rerun {(folder / 'sw' / 'sweep.rrd').resolve()}" in output
+    (folder / "sw" / "summary.parquet").unlink()
+    rebuilt = _run([str(venv / "manip-sweep"), "sw"], folder)
+    assert rebuilt.returncode == 0, rebuilt.stderr
+    assert sorted(pd.read_parquet(folder / "sw" / "summary.parquet")["arm"]) == ["rp", "rr"]
 
 
 def test_help_lists_the_plugins_options(venv, folder):
@@ -170,3 +175,9 @@ def test_a_missing_extra_is_one_line_naming_it(venv, folder):
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "optuna extra" in lines[0] and "manip-jacobians[optuna]" in lines[0]
+    (folder / "job").mkdir()
+    done = _run([str(venv / "manip-plot"), "job"], folder)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "figures extra" in lines[0]
+    assert "manip-jacobians[figures]" in lines[0]
