@@ -103,10 +103,11 @@ def test_manip_run_holds_the_collector_for_its_imports_and_a_notebook_keeps_its_
     assert (tmp_path / "nb" / "summary.parquet").exists()
 
 
-#: The libraries each command imports before its work (the collector released after them).
-COMMAND_LIBRARIES = {
-    "sweep_main": ("pandas", "pyarrow.parquet", "rerun"),
-    "plot_main": ("matplotlib.pyplot", "pandas", "rerun"),
+#: Each command's entry point in ``runner.app``: the module of its function, and the libraries
+#: it imports before its work (the collector released after them).
+COMMANDS = {
+    "sweep_main": ("runner.sweep.table", ("pandas", "pyarrow.parquet", "rerun")),
+    "plot_main": ("runner.figures.cli", ("matplotlib.pyplot", "pandas", "rerun")),
 }
 
 
@@ -128,7 +129,7 @@ def test_manip_sweep_and_manip_plot_hold_the_collector_while_they_import(tmp_pat
     }
     #: What each command's work writes.
     written = {"sweep_main": sweep_dir / "summary.parquet", "plot_main": figures}
-    for entry, libraries in COMMAND_LIBRARIES.items():
+    for entry, (module, libraries) in COMMANDS.items():
         spy = (
             "import gc, os, sys, runner.app as app, runner.collector as collector\n"
             "seen = []\n"
@@ -142,7 +143,6 @@ def test_manip_sweep_and_manip_plot_hold_the_collector_while_they_import(tmp_pat
             "collector.release_garbage_collector = spy\n"
             f"sys.argv = ['manip', *{arguments[entry]!r}]\n"
         )
-        module = "runner.sweep.table" if entry == "sweep_main" else "runner.figures.cli"
         for call, expected in [
             (f"app.{entry}()\nprint(seen)", "[(False, True, False), (True, True)]"),
             (f"from {module} import main\nmain(sys.argv[1:])\n"
@@ -158,9 +158,9 @@ def test_manip_sweep_and_manip_plot_hold_the_collector_while_they_import(tmp_pat
 
 def test_a_sweep_turns_the_held_collector_on_when_it_starts():
     code = (
-        "import gc, runner.collector as app\n"
+        "import gc, runner.collector as collector\n"
         "from runner.callbacks import SweepGarbageCollector\n"
-        "app.hold_garbage_collector(); held = gc.isenabled()\n"
+        "collector.hold_garbage_collector(); held = gc.isenabled()\n"
         "SweepGarbageCollector().on_multirun_start(None)\n"
         "print(held, gc.isenabled(), gc.get_freeze_count() > 0)"
     )
@@ -170,11 +170,11 @@ def test_a_sweep_turns_the_held_collector_on_when_it_starts():
 
 def test_holding_the_collector_leaves_one_the_user_turned_off_alone():
     code = (
-        "import gc, runner.collector as app\n"
-        "gc.disable(); app.hold_garbage_collector(); app.release_garbage_collector()\n"
+        "import gc, runner.collector as collector\n"
+        "gc.disable(); collector.hold_garbage_collector(); collector.release_garbage_collector()\n"
         "print(gc.isenabled(), gc.get_freeze_count())\n"
-        "gc.enable(); app.hold_garbage_collector(); held = gc.isenabled()\n"
-        "app.release_garbage_collector()\n"
+        "gc.enable(); collector.hold_garbage_collector(); held = gc.isenabled()\n"
+        "collector.release_garbage_collector()\n"
         "print(held, gc.isenabled(), gc.get_freeze_count() > 0)"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
